@@ -29,7 +29,7 @@ import numpy as np
 
 from . import build
 from .io import load_state, save_state
-from .observe import DeadZoneGrid, Station, basal_friction, running_mean
+from .observe import DeadZoneGrid, Station, basal_friction, dead_zone_geometry, running_mean
 from .params import DEFAULT
 from .system import MOBILE, REMOVED, System
 
@@ -247,6 +247,8 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
     iw = s.segment_index("wall") if "wall" in s.seg_names else None
     rows = []
     dz_rows = []
+    prof_rows = []
+    H_wall = case["wall"]["height_d"] * d0
     frames = []
     frame_every = max(n_samples // o["gif_frames"], 1) if want_gif else 0
 
@@ -284,12 +286,22 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
                 ff_steady += s.last_frozen_force
                 n_ff_steady += 1
             if (k + 1) % win_steps == 0:
-                meas, *_ = dz_win.measure()
+                meas, top_w, fs_w, xc_w = dz_win.measure()
+                # the dead zone above the slow basal layer (observe.dead_zone_geometry): what the model's L is
+                gw = dead_zone_geometry(xc_w, top_w, fs_w, H_wall)
+                L_ab = gw["L_eq_m"] if math.isfinite(gw["L_eq_m"]) else 0.0
+                ffw = ff_win / max(n_ff_win, 1)
                 dz_rows.append({"t_s": s.t, "L_m": meas["L_m"], "alpha_zm_deg": math.degrees(meas["alpha_zm_rad"]),
                                 "alpha_sl_deg": math.degrees(meas["alpha_sl_rad"]), "h_wall_m": meas["h_wall_m"],
                                 "phi_zm": 2 / 3 * meas["phi2d_zm"],
-                                "mu_zm": basal_friction(s, ff_win / max(n_ff_win, 1), xw, meas["L_m"], Lx),
-                                "FN_win_N_m": float(np.mean([r_["FN_N_m"] for r_ in rows[-win_steps:]]))})
+                                "mu_zm": basal_friction(s, ffw, xw, meas["L_m"], Lx),
+                                "FN_win_N_m": float(np.mean([r_["FN_N_m"] for r_ in rows[-win_steps:]])),
+                                "basal_layer_m": gw["b_m"], "L_eq_m": gw["L_eq_m"], "L_line_m": gw["L_line_m"],
+                                "alpha_zm_line_deg": gw["alpha_zm_deg"], "alpha_sl_line_deg": gw["alpha_sl_deg"],
+                                "alpha_sl_eq_deg": gw["alpha_sl_eq_deg"],
+                                "mu_zm_eq": basal_friction(s, ffw, xw, L_ab, Lx) if L_ab > 0 else math.nan})
+                prof_rows.extend({"t_s": s.t, "x_rel_wall_m": a, "dead_zone_top_m": b, "free_surface_m": f}
+                                 for a, b, f in zip(xc_w, top_w, fs_w))
                 dz_win.reset()
                 ff_win[:] = 0.0
                 n_ff_win = 0
@@ -325,6 +337,7 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
     _write_csv(out_dir / "timeseries.csv", rows)
     if dz_rows:
         _write_csv(out_dir / "deadzone_t.csv", dz_rows)
+        _write_csv(out_dir / "deadzone_profiles_t.csv", prof_rows)
     ss = t >= steady_from
     res = {}
     if xw is not None:
@@ -339,6 +352,12 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
                    alpha_sl_deg=math.degrees(meas["alpha_sl_rad"]), h_wall_m=meas["h_wall_m"],
                    theta_min_deg=c["theta_deg"] - math.degrees(meas["alpha_zm_rad"]),
                    alpha_zm_from_H_over_L_deg=math.degrees(math.atan2(H, meas["L_m"])) if meas["L_m"] > 0 else 90.0)
+        g_ = dead_zone_geometry(xc, top, fs, H)
+        L_ab = g_["L_eq_m"] if math.isfinite(g_["L_eq_m"]) else 0.0
+        res.update(basal_layer_m=g_["b_m"], L_eq_m=g_["L_eq_m"], L_line_m=g_["L_line_m"],
+                   alpha_zm_line_deg=g_["alpha_zm_deg"], alpha_zm_eq_deg=g_["alpha_zm_eq_deg"],
+                   alpha_sl_line_deg=g_["alpha_sl_deg"], alpha_sl_eq_deg=g_["alpha_sl_eq_deg"],
+                   mu_zm_eq=basal_friction(s, ff_steady / max(n_ff_steady, 1), xw, L_ab, Lx) if L_ab > 0 else math.nan)
         _write_csv(out_dir / "deadzone_steady.csv",
                    [{"x_rel_wall_m": a, "dead_zone_top_m": b, "free_surface_m": f} for a, b, f in zip(xc, top, fs)])
     st_res = []

@@ -231,6 +231,60 @@ class DeadZoneGrid:
         return out, top_dz, fs, xc
 
 
+def dead_zone_geometry(x_rel, top, fs, H):
+    """The measured dead zone reduced to the model's triangle (paper 4.1 (iii)); a dict.
+
+    ``top`` is the dead-zone top against x − x_w (deadzone_steady.csv: the highest dead cell of each column,
+    0 where none), ``fs`` the free surface. The DEM's flood fill also catches the slow basal layer of the flow
+    (grains touching the base move slower than the threshold even far from the wall), which at low slopes
+    makes its L the whole grid. So b = the median top over the upstream quarter of the grid (that basal
+    layer), and the wall's dead zone is what rises above it:
+
+    * ``alpha_zm_deg``: the angle of the dead zone's surface to the bed, a line fit of top over the columns
+      where top > b (the paper's "mean angle of the dead zone"); ``L_line_m`` where that line meets b;
+    * ``L_eq_m``: the length of the triangle with the dead zone's excess area A = Σ max(top − b, 0) dx rising
+      to the wall top, 2A/(H − b); ``alpha_zm_eq_deg`` = atan(H/L_eq) (the model's L = H/tan α_zm is L_eq);
+    * ``alpha_sl_deg``: line fit of fs over [−L_line, 0] (at least 3 columns): the free surface above the
+      dead zone; ``alpha_sl_eq_deg`` the same over [−L_eq, 0].
+    """
+    x = np.asarray(x_rel, float)
+    top = np.asarray(top, float)
+    fs = np.asarray(fs, float)
+    nan = math.nan
+    out = dict(b_m=nan, alpha_zm_deg=nan, L_line_m=nan, L_eq_m=nan, alpha_zm_eq_deg=nan, alpha_sl_deg=nan,
+               alpha_sl_eq_deg=nan)
+    k = max(x.size // 4, 1)
+    b = float(np.median(top[:k]))
+    out["b_m"] = b
+    dx = float(np.median(np.diff(x))) if x.size > 1 else 0.0
+    A = float(np.sum(np.maximum(top - b, 0.0)) * dx)
+    if not (A > 0 and H > b):
+        return out
+    L_eq = 2.0 * A / (H - b)
+    out.update(L_eq_m=L_eq, alpha_zm_eq_deg=math.degrees(math.atan2(H, L_eq)))
+    up = top > b + 1e-12
+    # only the contiguous run of columns above b that touches the wall
+    if up[-1]:
+        i0 = x.size - 1
+        while i0 > 0 and up[i0 - 1]:
+            i0 -= 1
+        sel = np.arange(i0, x.size)
+        if sel.size >= 2:
+            sl, ic = np.polyfit(x[sel], top[sel], 1)
+            if sl > 0:
+                out["alpha_zm_deg"] = math.degrees(math.atan(sl))
+                out["L_line_m"] = (ic - b) / sl
+
+    def fs_angle(L):
+        s_ = x >= -max(L, 3 * dx)
+        return math.degrees(math.atan(np.polyfit(x[s_], fs[s_], 1)[0])) if s_.sum() >= 3 else nan
+
+    if math.isfinite(out["L_line_m"]):
+        out["alpha_sl_deg"] = fs_angle(out["L_line_m"])
+    out["alpha_sl_eq_deg"] = fs_angle(L_eq)
+    return out
+
+
 def running_mean(t, f, window):
     """Centred moving average of the samples f(t) over a window (s), with a shrinking window at the ends."""
     t = np.asarray(t)

@@ -95,7 +95,7 @@ def _steady_geometry(runs):
                      "alpha_zm_dem_line_deg": a_line, "L_floodfill_m": L_ff, "alpha_sl_dem_deg": a_sl_dem,
                      "alpha_zm_floodfill_deg": math.degrees(math.atan2(H, L_ff)) if L_ff and L_ff > 0 else math.nan,
                      "delta_h": dh, "alpha_rad": math.radians(0.5 * (a_zm + a_sl)),
-                     "phi_zm": res.get("phi_zm", math.nan), "mu_zm": res.get("mu_zm", math.nan),
+                     "phi_zm": res.get("phi_zm", math.nan), "mu_zm": xc.measured_mu_zm(r), "chute": r.chute,
                      "L_truncated": bool(L >= 0.95 * _dz_length(r))})
     return rows
 
@@ -203,10 +203,16 @@ def calibrate(data_dir=None, e=E_DEM, name="dem2d", only=None) -> Calibration:
     # --- steady geometry (paper 4.1 (i)-(iii)) -------------------------------------------------
     geo_all = _steady_geometry(runs)
     D["steady_geometry_all"] = geo_all
-    geo = [g for g in geo_all if g["flowing"] and not g["L_truncated"]]
+    # the long chutes (an inflow outside the wall's backwater, the paper's protocol) when there are any
+    chute = "long" if any(g["chute"] == "long" and g["flowing"] for g in geo_all) else "short"
+    geo = [g for g in geo_all if g["flowing"] and not g["L_truncated"] and g["chute"] == chute]
     D["steady_geometry"] = geo
+    D["steady_geometry_chute"] = chute
+    if chute == "long":
+        notes.append("steady closures fitted on the 500 d chutes (steady_long_*: inflow 250 d upstream of the wall); "
+                     "the 200 d chutes are cross-checked as diagnostics only (the backwater fills their period)")
     left = [f"{g['run']} ({'no overflow, Fr = %.2g' % g['Fr_in'] if not g['flowing'] else 'L reaches the end of the dead-zone grid'})"
-            for g in geo_all if g not in geo]
+            for g in geo_all if g not in geo and g["chute"] == chute]
     if left:
         notes.append("steady wall runs left out of the closure fits: " + "; ".join(left))
     if len({g["theta_deg"] for g in geo}) < 2:
@@ -323,9 +329,12 @@ def calibrate(data_dir=None, e=E_DEM, name="dem2d", only=None) -> Calibration:
         t_i = float(t[hit[0]])
         win = float(np.median(np.diff(dz["t_s"]))) if len(dz["t_s"]) > 1 else 0.05
         tc = dz["t_s"] - 0.5 * win  # window centres
-        Lt = dz["L_m"]
+        # L(t): the dead zone above the slow basal layer where the run has it (dem.observe.dead_zone_geometry:
+        # where the line fit of its top meets the basal layer, as the steady theta_min; none -> alpha = pi/2);
+        # the flood fill (L_m) otherwise, which at low slopes also catches the basal layer
+        Lt = np.nan_to_num(dz["L_line_m"], nan=0.0) if "L_line_m" in dz else dz["L_m"]
         a_zm = np.where(Lt > 0, np.arctan2(wr.H, np.where(Lt > 0, Lt, 1.0)), 0.5 * math.pi)
-        a_sl = np.radians(dz["alpha_sl_deg"])
+        a_sl = np.radians(dz["alpha_sl_line_deg"] if "alpha_sl_line_deg" in dz else dz["alpha_sl_deg"])
         rec = {"run": wr.name, "theta_deg": wr.theta, "seed": wr.seed, "H_m": wr.H, "t_impact_s": t_i,
                "sqrt_H_g_s": math.sqrt(wr.H / G)}
         for key, series, a0 in (("zm", a_zm, float(base.alpha_zm0(wr.theta))),

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import obstacle as ob
+from dem.observe import dead_zone_geometry  # noqa: F401  (the DEM's measurement; re-exported)
 
 from .errors import UserError
 
@@ -91,6 +92,14 @@ class Run:
         return ("avalanche" if self.mode == "avalanche" else "steady") + ("_wall" if self.wall else "")
 
     @property
+    def chute(self) -> str:
+        """Steady runs: 'long' (the 500 d chutes of steady_long_*: inflow measured 250 d upstream, outside the
+        wall's backwater) or 'short' (the 200 d chutes: the backwater fills the period); '' otherwise."""
+        if self.mode == "avalanche":
+            return ""
+        return "long" if str(self.summary.get("case", "")).startswith("steady_long_") else "short"
+
+    @property
     def H(self) -> float:
         return float(self.results.get("wall_height_m", math.nan))
 
@@ -140,9 +149,10 @@ def load_extra(data_dir, name):
 
 
 def twin_of(runs, run):
-    """The no-wall run of the same mode, slope and seed (None if absent)."""
+    """The no-wall run of the same mode, chute, slope and seed (None if absent)."""
     for r in runs:
-        if r.mode == run.mode and not r.wall and r.theta == run.theta and r.seed == run.seed:
+        if (r.mode == run.mode and r.chute == run.chute and not r.wall and r.theta == run.theta
+                and r.seed == run.seed):
             return r
     return None
 
@@ -207,60 +217,6 @@ def incoming_flow(tw, x_m, window, phi_max=None):
 
 
 # =========================================================================================== dead zone
-def dead_zone_geometry(x_rel, top, fs, H):
-    """The measured dead zone reduced to the model's triangle (paper 4.1 (iii)); a dict.
-
-    ``top`` is the dead-zone top against x − x_w (deadzone_steady.csv: the highest dead cell of each column,
-    0 where none), ``fs`` the free surface. The DEM's flood fill also catches the slow basal layer of the flow
-    (grains touching the base move slower than the threshold even far from the wall), which at low slopes
-    makes its L the whole grid. So b = the median top over the upstream quarter of the grid (that basal
-    layer), and the wall's dead zone is what rises above it:
-
-    * ``alpha_zm_deg``: the angle of the dead zone's surface to the bed, a line fit of top over the columns
-      where top > b (the paper's "mean angle of the dead zone"); ``L_line_m`` where that line meets b;
-    * ``L_eq_m``: the length of the triangle with the dead zone's excess area A = Σ max(top − b, 0) dx rising
-      to the wall top, 2A/(H − b); ``alpha_zm_eq_deg`` = atan(H/L_eq) (the model's L = H/tan α_zm is L_eq);
-    * ``alpha_sl_deg``: line fit of fs over [−L_line, 0] (at least 3 columns): the free surface above the
-      dead zone; ``alpha_sl_eq_deg`` the same over [−L_eq, 0].
-    """
-    x = np.asarray(x_rel, float)
-    top = np.asarray(top, float)
-    fs = np.asarray(fs, float)
-    nan = math.nan
-    out = dict(b_m=nan, alpha_zm_deg=nan, L_line_m=nan, L_eq_m=nan, alpha_zm_eq_deg=nan, alpha_sl_deg=nan,
-               alpha_sl_eq_deg=nan)
-    k = max(x.size // 4, 1)
-    b = float(np.median(top[:k]))
-    out["b_m"] = b
-    dx = float(np.median(np.diff(x))) if x.size > 1 else 0.0
-    A = float(np.sum(np.maximum(top - b, 0.0)) * dx)
-    if not (A > 0 and H > b):
-        return out
-    L_eq = 2.0 * A / (H - b)
-    out.update(L_eq_m=L_eq, alpha_zm_eq_deg=math.degrees(math.atan2(H, L_eq)))
-    up = top > b + 1e-12
-    # only the contiguous run of columns above b that touches the wall
-    if up[-1]:
-        i0 = x.size - 1
-        while i0 > 0 and up[i0 - 1]:
-            i0 -= 1
-        sel = np.arange(i0, x.size)
-        if sel.size >= 2:
-            sl, ic = np.polyfit(x[sel], top[sel], 1)
-            if sl > 0:
-                out["alpha_zm_deg"] = math.degrees(math.atan(sl))
-                out["L_line_m"] = (ic - b) / sl
-
-    def fs_angle(L):
-        s_ = x >= -max(L, 3 * dx)
-        return math.degrees(math.atan(np.polyfit(x[s_], fs[s_], 1)[0])) if s_.sum() >= 3 else nan
-
-    if math.isfinite(out["L_line_m"]):
-        out["alpha_sl_deg"] = fs_angle(out["L_line_m"])
-    out["alpha_sl_eq_deg"] = fs_angle(L_eq)
-    return out
-
-
 # =========================================================================================== steady
 STEADY_VARIANTS = {
     "model": {},
@@ -271,6 +227,18 @@ STEADY_VARIANTS = {
     "eq13_printed": {"eq13": "printed"},
     "FTd_momentum": {"FTd_sign": "momentum"},
 }
+
+
+def measured_mu_zm(run):
+    """The bed friction measured under the dead zone, Σ F_x / Σ(−F_y) on the base grains: under the dead zone
+    above the basal layer (``mu_zm_eq``, [x_w − L_eq, x_w]) where the run has it, else under the flood-filled
+    zone (``mu_zm``, which at low slopes spans the whole grid)."""
+    res = run.results
+    v = res.get("mu_zm_eq")
+    if v is not None and math.isfinite(v):
+        return float(v)
+    v = res.get("mu_zm")
+    return float(v) if v is not None and math.isfinite(v) else math.nan
 
 
 def measured_closures(run, base):
@@ -302,11 +270,16 @@ def steady_crosscheck(runs, closures, beta, rho_p=RHO_P):
         if not all(v is not None and math.isfinite(v) for v in (h, u, phi)) or h <= 0:
             continue
         fn = steady_series(r, "FN_N_m")
-        row = {"run": r.name, "theta_deg": r.theta, "seed": r.seed, "H_m": r.H, "h_m": h, "u_m_s": u, "phi": phi,
+        row = {"run": r.name, "chute": r.chute, "theta_deg": r.theta, "seed": r.seed, "H_m": r.H, "h_m": h,
+               "u_m_s": u, "phi": phi,
                "Fr": u / math.sqrt(G * h * math.cos(math.radians(r.theta))),
                "FN_dem": float(r.results["FN_mean_N_m"]), "FN_dem_se": block_se(fn),
                "steady": bool(st.get("steady", True)), "closure_note": note}
         row["flowing"] = bool(row["Fr"] > 0.05)  # else the layer arrested: no overflow, outside the model
+        for j in (1, 2):  # the stations nearer the wall (the long chutes: 125 d and 50 d upstream): the backwater
+            sj = r.station(j)
+            row[f"h_st{j}_m"] = sj.get("h_m", math.nan) if sj else math.nan
+            row[f"x_st{j}_up_m"] = (r.results["wall_x_m"] - sj["x_m"]) if sj else math.nan
         phi_c = min(phi, 0.999 * closures.phi_zm)
         for name, kw in STEADY_VARIANTS.items():
             opts = dict(beta=beta)
@@ -322,7 +295,7 @@ def steady_crosscheck(runs, closures, beta, rho_p=RHO_P):
                 row[f"FN_{name}"] = math.nan
         # closure (iv) mu_zm = tan(theta_min) replaced by the run's measured bed friction under the dead zone
         row["FN_mu_measured"] = math.nan
-        mu_m = r.results.get("mu_zm")
+        mu_m = measured_mu_zm(r)
         if mu_m is not None and math.isfinite(mu_m) and closures.theta_min_deg > 0:
             import dataclasses
 
@@ -374,6 +347,15 @@ def steady_crosscheck(runs, closures, beta, rho_p=RHO_P):
         row["rel_err"] = row["FN_model"] / row["FN_dem"] - 1.0
         rows.append(row)
     return rows
+
+
+def primary_steady(rows):
+    """(scored, diagnostic) steady cross-check rows: the long chutes and the short ones if any long chute
+    ran, else (all, [])."""
+    long_ = [r for r in rows if r.get("chute") == "long"]
+    if not long_:
+        return list(rows), []
+    return long_, [r for r in rows if r.get("chute") != "long"]
 
 
 def per_slope(rows, keys, err_key=None):
@@ -459,6 +441,11 @@ def peak_metrics(t, fn_dem, fn_model, t_impact):
     dti = m["t_peak_dem"] - t_impact
     m["t_peak_since_impact_rel_err"] = (m["t_peak_model"] - t_impact) / dti - 1.0 if dti > 0 else math.nan
     m["tail_rel_err"] = m["FN_tail_model"] / m["FN_tail_dem"] - 1.0 if m["FN_tail_dem"] else math.nan
+    # how sharp the DEM's peak is: the span of times where its running mean is within 10 % of the maximum
+    # (a broad plateau makes the peak's time ill-defined; reported beside the peak-time error)
+    near = np.nonzero(np.asarray(fn_dem) >= 0.9 * m["FN_peak_dem"])[0]
+    m["t90_first_dem"] = float(t[near[0]])
+    m["t90_last_dem"] = float(t[near[-1]])
     return m
 
 
@@ -636,22 +623,30 @@ def summary_table(steady_rows, transient_rows, sh_rows):
     """The model-vs-DEM table (one row per check and slope, seeds averaged): quantity, DEM, model,
     relative error, target, met."""
     out = []
-    for g in per_slope(steady_rows, ["FN_dem", "FN_model", "FN_measured_geometry", "flowing"], ("FN_dem", "FN_dem_se")):
-        err = g["FN_model"] / g["FN_dem"] - 1
-        flows = g["flowing"] == 1.0
-        out.append({"check": "steady FN" if flows else "steady FN (arrested: no overflow)", "theta_deg": g["theta_deg"],
-                    "n_seeds": g["n_seeds"], "dem": g["FN_dem"], "dem_se": g["FN_dem_se"], "model": g["FN_model"],
-                    "rel_err": err, "target": TARGETS["steady_FN"] if flows else math.nan,
-                    "met": abs(err) <= TARGETS["steady_FN"] if flows else ""})
-    for g in per_slope(steady_rows, ["FN_dem", "FN_S1_inflow", "FN_twin_inflow", "flowing"], ("FN_dem", "FN_dem_se")):
-        if g["flowing"] != 1.0:
-            continue
-        for q, k in (("steady FN with the no-wall twin inflow", "FN_twin_inflow"),
-                     ("steady FN with the inflow at S1 (diagnostic)", "FN_S1_inflow")):
-            err = g[k] / g["FN_dem"] - 1
-            out.append({"check": q, "theta_deg": g["theta_deg"], "n_seeds": g["n_seeds"], "dem": g["FN_dem"],
-                        "dem_se": g["FN_dem_se"], "model": g[k], "rel_err": err, "target": TARGETS["steady_FN"],
-                        "met": bool(abs(err) <= TARGETS["steady_FN"]) if math.isfinite(err) else ""})
+    # the long chutes (inflow 250 d upstream, outside the backwater) are the test of the steady model; the
+    # 200 d chutes (the wall's backwater fills the period, so no station sees the undisturbed inflow) are
+    # reported as diagnostics, without a target
+    for chute in ("long", "short"):
+        rows_c = [r for r in steady_rows if r.get("chute", "short") == chute]
+        scored = chute == "long" or not any(r.get("chute") == "long" for r in steady_rows)
+        tag = "" if scored else " (200 d chute: inflow inside the backwater)"
+        for g in per_slope(rows_c, ["FN_dem", "FN_model", "FN_S1_inflow", "FN_twin_inflow", "flowing"],
+                           ("FN_dem", "FN_dem_se")):
+            flows = g["flowing"] == 1.0
+            checks = [("steady FN" + tag if flows else "steady FN (arrested: no overflow)" + tag, "FN_model",
+                       scored and flows)]
+            if flows:
+                checks.append(("steady FN with the inflow at S1 (diagnostic)" + tag, "FN_S1_inflow", False))
+                if chute == "short":
+                    checks.append(("steady FN with the no-wall twin inflow" + tag, "FN_twin_inflow", False))
+            for q, k, with_target in checks:
+                err = g[k] / g["FN_dem"] - 1
+                if not math.isfinite(err) and k != "FN_model":
+                    continue
+                tg = TARGETS["steady_FN"] if with_target else math.nan
+                out.append({"check": q, "theta_deg": g["theta_deg"], "n_seeds": g["n_seeds"], "dem": g["FN_dem"],
+                            "dem_se": g["FN_dem_se"], "model": g[k], "rel_err": err, "target": tg,
+                            "met": bool(abs(err) <= tg) if with_target else ""})
     if transient_rows:
         for g in per_slope(transient_rows, ["FN_peak_dem", "FN_peak_model", "t_peak_dem", "t_peak_model",
                                             "FN_tail_dem", "FN_tail_model"]):
@@ -780,12 +775,19 @@ def all_figures(cal, steady_rows, transient_rows, transient_curves, sh_rows, sh_
     if steady_rows:
         keys = ["FN_dem"] + [f"FN_{k}" for k in STEADY_VARIANTS] + ["FN_measured_geometry", "FN_S1_inflow", "FN_twin_inflow",
                                                                   "FN_mu_measured"]
-        g = per_slope(steady_rows, keys, ("FN_dem", "FN_dem_se"))
+        prim, other = primary_steady(steady_rows)
+        g = per_slope(prim, keys, ("FN_dem", "FN_dem_se"))
         ths = [q["theta_deg"] for q in g]
-        Hm = np.mean([q["H_m"] for q in steady_rows])
+        Hm = np.mean([q["H_m"] for q in prim])
         fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
         ax[0].errorbar(ths, [q["FN_dem"] / Hm / 1e3 for q in g], yerr=[2 * q["FN_dem_se"] / Hm / 1e3 for q in g],
-                       fmt="ko", label="DEM (±2 se)")
+                       fmt="ko", label="DEM (±2 se)" + (", 500 d chute" if other else ""))
+        if other:
+            go = per_slope(other, ["FN_dem", "FN_model"], ("FN_dem", "FN_dem_se"))
+            ax[0].plot([q["theta_deg"] for q in go], [q["FN_dem"] / Hm / 1e3 for q in go], "s", color="0.6", mfc="none",
+                       label="DEM, 200 d chute (diagnostic)")
+            ax[1].plot([q["theta_deg"] for q in go], [100 * (q["FN_model"] / q["FN_dem"] - 1) for q in go], "s",
+                       color="0.6", mfc="none", label="model, 200 d chute")
         sty = {"model": "k-", "beta_5_4": "b-.", "beta_1": "g-.", "FTd_0": "k--", "delta_h_1": "k:",
                "eq13_printed": "r-", "FTd_momentum": "m--", "measured_geometry": "c-", "mu_measured": "c--", "S1_inflow": "y-",
                "twin_inflow": "0.5"}
@@ -925,11 +927,16 @@ def markdown(cal, table, steady_rows, transient_rows, sh_rows):
         for p in pr:
             L.append(f"| {p['run']} | {p['theta_deg']:g} | {p['h_m'] * 1e3:.2f} | {'stopped' if p['stopped'] else 'flows'} | "
                      f"{'stopped' if p['predicted_stopped'] else 'flows'}{'' if p['agrees'] else ' (**wrong**)'} |")
-    if steady_rows:
-        L.append("\n### Steady FN (Fig. 5 analogue): model against the DEM time average, per slope (seeds averaged)\n")
+    prim, other = primary_steady(steady_rows)
+    for rows_c, title in ((prim, "500 d chutes, inflow 250 d upstream of the wall" if other else ""),
+                          (other, "200 d chutes (diagnostic: the inflow station is inside the backwater)")):
+        if not rows_c:
+            continue
+        L.append("\n### Steady FN (Fig. 5 analogue): model against the DEM time average, per slope (seeds averaged)"
+                 + (f" — {title}" if title else "") + "\n")
         keys = ["FN_dem"] + [f"FN_{k}" for k in STEADY_VARIANTS] + ["FN_measured_geometry", "FN_S1_inflow", "FN_twin_inflow",
                                                                   "FN_mu_measured"]
-        g = per_slope(steady_rows, keys, ("FN_dem", "FN_dem_se"))
+        g = per_slope(rows_c, keys, ("FN_dem", "FN_dem_se"))
         L.append("| θ | seeds | DEM FN (N/m) | model | err | β = 5/4 | β = 1 | FT_d = 0 | δh = 1 | eq 13 printed | "
                  "FT_d momentum | measured geometry | µ̄_zm measured | inflow at S1 | no-wall twin inflow |")
         L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -940,14 +947,23 @@ def markdown(cal, table, steady_rows, transient_rows, sh_rows):
                                                                   ("beta_5_4", "beta_1", "FTd_0", "delta_h_1",
                                                                    "eq13_printed", "FTd_momentum",
                                                                    "measured_geometry", "mu_measured", "S1_inflow", "twin_inflow")) + " |")
+        if rows_c is prim and other:
+            L.append("\nThe inflow of the 500 d chutes: depth at the stations 250 d (the model's input), 125 d and 50 d "
+                     "upstream of the wall (the backwater), per run.\n")
+            L.append("| run | θ | h (250 d) mm | h (125 d) | h (50 d) | ū (250 d) m/s | Fr | ū steady over the window |")
+            L.append("|---|---|---|---|---|---|---|---|")
+            for r in sorted(rows_c, key=lambda r: (r["theta_deg"], r["seed"])):
+                L.append(f"| {r['run']} | {r['theta_deg']:g}° | {1e3 * r['h_m']:.2f} | {1e3 * r['h_st1_m']:.2f} | "
+                         f"{1e3 * r['h_st2_m']:.2f} | {r['u_m_s']:.3f} | {r['Fr']:.2f} | {'yes' if r['steady'] else 'no'} |")
     if transient_rows:
         L.append("\n### Avalanches (Fig. 6 analogue): transient model fed with the DEM's incoming flow\n")
-        L.append("| run | H (mm) | DEM peak (N/m) | model | err | DEM t_peak (s) | model | err | err since impact | "
-                 "DEM tail | model tail | err | c_µ | fitted tail err |")
-        L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        L.append("| run | H (mm) | DEM peak (N/m) | model | err | DEM t_peak (s) | DEM ≥ 90 % of peak (s) | model | err | "
+                 "err since impact | DEM tail | model tail | err | c_µ | fitted tail err |")
+        L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for r in transient_rows:
             L.append(f"| {r['run']} | {r['H_m'] * 1e3:.2f} | {r['FN_peak_dem']:.3g} | {r['FN_peak_model']:.3g} | "
-                     f"{_pct(r['peak_rel_err'])} | {r['t_peak_dem']:.3f} | {r['t_peak_model']:.3f} | "
+                     f"{_pct(r['peak_rel_err'])} | {r['t_peak_dem']:.3f} | {r['t90_first_dem']:.2f}–{r['t90_last_dem']:.2f} | "
+                     f"{r['t_peak_model']:.3f} | "
                      f"{_pct(r['t_peak_rel_err'])} | {_pct(r['t_peak_since_impact_rel_err'])} | {r['FN_tail_dem']:.3g} | "
                      f"{r['FN_tail_model']:.3g} | {_pct(r['tail_rel_err'])} | {_g(r.get('c_mu', math.nan), 3)} | "
                      f"{_pct(r.get('fit_tail_rel_err', math.nan))} |")

@@ -53,8 +53,19 @@ def test_tiny_case_end_to_end(tmp_path):
     for k in ("n_grains", "n_steps", "dt_s", "contact_time_s", "particle_steps_per_s"):
         assert s[k] > 0, k
     assert s["dt_s"] == pytest.approx(s["contact_time_s"] / 20)
-    for f in ("timeseries.csv", "profile0.csv", "snapshot.png", "state_final.npz", "deadzone_steady.csv"):
+    for f in ("timeseries.csv", "profile0.csv", "snapshot.png", "state_final.npz", "deadzone_steady.csv",
+              "deadzone_t.csv", "deadzone_profiles_t.csv"):
         assert (out / f).stat().st_size > 0
+    # every dead-zone window keeps its profile (dead-zone top, free surface per column), so its geometry
+    # above the basal layer can be re-measured afterwards; the window rows carry that geometry
+    head = (out / "deadzone_t.csv").read_text().splitlines()
+    for k in ("L_m", "L_eq_m", "L_line_m", "basal_layer_m", "alpha_zm_line_deg", "mu_zm_eq"):
+        assert k in head[0].split(","), k
+    prof = (out / "deadzone_profiles_t.csv").read_text().splitlines()
+    assert prof[0] == "t_s,x_rel_wall_m,dead_zone_top_m,free_surface_m"
+    assert len(prof) - 1 == 8 * (len(head) - 1)  # 16 d grid of 2 d columns per window
+    for k in ("L_eq_m", "L_line_m", "basal_layer_m", "alpha_zm_line_deg", "alpha_sl_line_deg", "mu_zm_eq"):
+        assert k in s["results"], k
     # the grains push the wall down the slope
     assert s["results"]["FN_mean_N_m"] > 0
     # refuses to overwrite; user errors are one-line UserErrors

@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from dem.observe import DeadZoneGrid, Station, running_mean
+from dem.observe import DeadZoneGrid, Station, dead_zone_geometry, running_mean
 
 D = 1e-3
 
@@ -71,6 +71,44 @@ def test_dead_zone_triangle():
     assert math.degrees(m["alpha_zm_rad"]) == pytest.approx(math.degrees(math.atan(H / L)), abs=3.0)
     # flat free surface over the zone: observed 2.2° (the column-wise body fraction of a hexagonal packing)
     assert abs(math.degrees(m["alpha_sl_rad"])) < 3.0
+
+
+def test_dead_zone_on_a_slow_basal_layer():
+    # the triangle of test_dead_zone_triangle on a basal layer of 2 rows at rest everywhere (the grains touching
+    # the base of a slow flow): the flood fill runs along that layer to the end of the grid; the geometry above
+    # the layer (dead_zone_geometry) recovers the triangle
+    H, L = 10 * D, 30 * D
+    x, y = _hex(120, 16)
+    x = x - 100 * D
+    surf = H * (1 + x / L)
+    still = ((x > -L) & (y < surf)) | (y < 2 * D)
+    s = _state(x, y, 0.5 * D, np.where(still, 0.0, 0.3))
+    g = DeadZoneGrid(0.0, 60 * D, 0.0, 20 * D, 2 * D, D, threshold_m_s=0.01)
+    g.sample(s)
+    m, top, fs, xc = g.measure()
+    assert m["L_m"] == pytest.approx(60 * D)  # the flood fill: the whole grid
+    geo = dead_zone_geometry(xc, top, fs, H)
+    assert geo["b_m"] == pytest.approx(2 * D)  # the basal layer: the 2 lowest 1 d rows
+    # the part of the triangle above b is (H - b)/H of it, 24 d long: where its top line meets b (L_line) and the
+    # triangle of its area (L_eq); observed L_line = 23.6 d, L_eq = 23.5 d (the grid's 2 d columns, 1 d cells)
+    L_above = L * (H - 2 * D) / H
+    assert geo["L_line_m"] == pytest.approx(L_above, abs=2.5 * D)
+    assert geo["L_eq_m"] == pytest.approx(L_above, abs=2.5 * D)
+    assert geo["alpha_zm_deg"] == pytest.approx(math.degrees(math.atan(H / L)), abs=3.0)
+
+
+def test_dead_zone_geometry_ignores_the_basal_layer():
+    x = np.arange(-0.099, 0.0, 0.002)
+    H, b, L = 0.01, 0.001, 0.04
+    sl = (H - b) / L
+    top = b + np.maximum(0.0, H - b + sl * x)  # triangle of length L on a basal layer b, up to H at the wall
+    fs = 0.015 + math.tan(math.radians(5.0)) * x
+    g = dead_zone_geometry(x, top, fs, H)
+    assert g["b_m"] == pytest.approx(b)
+    assert g["alpha_zm_deg"] == pytest.approx(math.degrees(math.atan(sl)), rel=1e-6)
+    assert g["L_line_m"] == pytest.approx(L, rel=1e-6)
+    assert g["L_eq_m"] == pytest.approx(L, rel=0.06)  # the columns' sampling of the triangle
+    assert g["alpha_sl_deg"] == pytest.approx(5.0, rel=1e-6)
 
 
 def test_running_mean():

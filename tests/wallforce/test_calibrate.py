@@ -310,20 +310,6 @@ def test_committed_model_vs_dem_table_is_reproduced():
             assert r[k] == pytest.approx(ref[k][i], rel=1e-4, abs=1e-9, nan_ok=True), (r["check"], r["theta_deg"], k)
 
 
-def test_dead_zone_geometry_ignores_the_basal_layer():
-    x = np.arange(-0.099, 0.0, 0.002)
-    H, b, L = 0.01, 0.001, 0.04
-    sl = (H - b) / L
-    top = b + np.maximum(0.0, H - b + sl * x)  # triangle of length L on a basal layer b, up to H at the wall
-    fs = 0.015 + math.tan(math.radians(5.0)) * x
-    g = xc.dead_zone_geometry(x, top, fs, H)
-    assert g["b_m"] == pytest.approx(b)
-    assert g["alpha_zm_deg"] == pytest.approx(math.degrees(math.atan(sl)), rel=1e-6)
-    assert g["L_line_m"] == pytest.approx(L, rel=1e-6)
-    assert g["L_eq_m"] == pytest.approx(L, rel=0.06)  # the columns' sampling of the triangle
-    assert g["alpha_sl_deg"] == pytest.approx(5.0, rel=1e-6)
-
-
 def test_rheology_section_is_replaced_in_place(tmp_path):
     p = tmp_path / "r.toml"
     p.write_text('# head\n[a]\nlaw = "coulomb"\ndelta_deg = 1.0\n\n# about b\n[b]\nlaw = "coulomb"\ndelta_deg = 2.0\n')

@@ -35,12 +35,15 @@ from dem.observe import running_mean  # noqa: E402
 THETAS_STEADY = (16, 20, 24, 28, 32, 18)
 THETAS_WALL = (16, 20, 24, 28, 32, 18, 30, 26)  # 18°, 30°, 26° added: at h = 10 d the flows with a wall arrest at 16°, 18°
 THETAS_AV = (18, 22, 32)
-KEEP = ("summary.json", "timeseries.csv", "profile0.csv", "profile1.csv", "deadzone_steady.csv", "deadzone_t.csv")
+THETAS_WALL_LONG = (20, 22, 24, 28, 32)  # 500 d chutes: an inflow the wall does not disturb (issue 6)
+KEEP = ("summary.json", "timeseries.csv", "profile0.csv", "profile1.csv", "profile2.csv", "deadzone_steady.csv",
+        "deadzone_t.csv", "deadzone_profiles_t.csv")
 
 
 def _groups():
     return {"steady": [f"steady_{t}" for t in THETAS_STEADY],
             "wall": [f"steady_{t}_wall" for t in THETAS_WALL],
+            "wall_long": [f"steady_long_{t}_wall" for t in THETAS_WALL_LONG],
             "avalanche": [f"avalanche_{t}" for t in THETAS_AV],
             "avalanche_wall": [f"avalanche_{t}_wall" for t in THETAS_AV],
             "hstop": [f"hstop_h{h}_t{t}" for h in HSTOP_H_D for t in HSTOP_THETAS]}
@@ -77,9 +80,9 @@ def hstop_case(name):
     return case
 
 
-def run_one(name, seed, log):
+def run_one(name, seed, log, redo=False):
     dest = HERE / f"{name}_s{seed}"
-    if (dest / "summary.json").exists():
+    if (dest / "summary.json").exists() and not redo:
         log(f"skip {dest.name} (present)")
         return
     if name.startswith("hstop_"):
@@ -231,9 +234,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description="Regenerate cases/reference/dem/")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--groups", nargs="+", default=["steady", "wall", "avalanche", "avalanche_wall"],
-                    help="steady wall avalanche avalanche_wall (default), and optionally hstop (coarse h_stop probes; "
+                    help="steady wall avalanche avalanche_wall (default), wall_long (500 d chutes), and optionally hstop (coarse h_stop probes; "
                          "issue 6's arrest ramps in calib/ measure h_stop better)")
     ap.add_argument("--hstop-seeds", type=int, nargs="+", default=[1], help="seeds of the h_stop probes")
+    ap.add_argument("--redo", action="store_true", help="rerun runs already present (replaced when each finishes)")
     ap.add_argument("--tabulate-only", action="store_true")
     ap.add_argument("--markdown", action="store_true", help="print the key numbers as markdown tables")
     ap.add_argument("--docs", action="store_true", help="write those tables into docs/dem.md (between its markers)")
@@ -265,7 +269,7 @@ def main(argv=None):
                 continue
             for name in g[grp]:
                 try:
-                    run_one(name, seed, log)
+                    run_one(name, seed, log, redo=a.redo)
                 except Exception as e:  # keep going: one failed run must not stop the batch
                     log(f"FAILED {name} s{seed}: {type(e).__name__}: {e}")
 
