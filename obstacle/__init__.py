@@ -5,19 +5,20 @@ steady (eqs 3-13) and transient (eqs 16-22), with the consistent forms of shared
 Pure numpy/scipy; plotting lives in :mod:`obstacle.plots` (matplotlib imported lazily).
 
     import obstacle as ob
-    cl = ob.closures("default")
+    cl = ob.closures()            # the default set, ob.DEFAULT_SET = "dem2d" (DEM-calibrated);
+                                  # ob.closures("default") is the provisional set that preceded it
     s = ob.steady_force(h=0.01, u=0.8, phi=0.58, theta_deg=28.0, H=0.01, rho_p=2450.0, closures=cl)
     r = ob.transient_force(t, h, u, phi, theta_deg=22.0, H=0.02, rho_p=2450.0, closures=cl)
 """
 
-from .closures import Closures, closures, list_closures, load_closures
+from .closures import DEFAULT_SET, Closures, closures, list_closures, load_closures
 from .estimates import bore_depth_ratio, bore_force, hydrostatic, rule_of_thumb
 from .geometry import ControlVolume, control_volume, polygon, shoelace_area
 from .steady import SteadyResult, steady_force
 from .transient import TransientResult, relaxing_angle, transient_force
 
 __all__ = [
-    "Closures", "closures", "list_closures", "load_closures",
+    "Closures", "closures", "list_closures", "load_closures", "DEFAULT_SET",
     "steady_force", "SteadyResult", "transient_force", "TransientResult", "relaxing_angle",
     "control_volume", "ControlVolume", "polygon", "shoelace_area",
     "rule_of_thumb", "hydrostatic", "bore_force", "bore_depth_ratio",

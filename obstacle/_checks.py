@@ -33,9 +33,14 @@ def theta(theta_deg, cl):
     if not cl.theta_min_deg < th:
         raise ValueError(f"theta_deg = {th} must exceed closures.theta_min_deg = {cl.theta_min_deg} "
                          "(theta_min < theta, else there is no dead-zone closure)")
-    asl = cl.a * th + cl.b_deg
+    asl = float(cl.alpha_sl0_deg(th))  # paper 4.1 (i), floored at closures.alpha_sl0_min_deg if the set has one
     if not 0.0 < asl <= 90.0:
-        raise ValueError(f"closures a, b_deg give alpha_sl0 = {asl} deg at theta = {th}; need 0 < alpha_sl0 <= 90")
+        floor = ("" if cl.alpha_sl0_min_deg is None else
+                 f" (floored at closures.alpha_sl0_min_deg = {cl.alpha_sl0_min_deg:g})")
+        hint = "" if cl.alpha_sl0_min_deg is not None or asl > 90.0 else \
+            "; a set may give closures.alpha_sl0_min_deg in (0, 90] to floor it"
+        raise ValueError(f"closures a, b_deg give alpha_sl0 = {asl} deg{floor} at theta = {th}; "
+                         f"need 0 < alpha_sl0 <= 90{hint}")
     return th
 
 

@@ -5,7 +5,13 @@ alpha_sl0 = a*theta + b, theta_min (dead-zone surface angle to the horizontal), 
 volume fraction), e (restitution, in kappa = (1 - e)/(pi/2)), the relaxation times tau_zm, tau_sl of
 the transient closures and the fitted-friction factor c_mu(theta). They live in named TOML files
 under ``obstacle/data/`` (one file per set, schema described at the top of ``default.toml``), each
-value with its unit and provenance.
+value with its unit and provenance. Two optional parameters say where a fitted set holds:
+alpha_sl0_min_deg, a floor of alpha_sl0 = max(a*theta + b, alpha_sl0_min) where the linear fit,
+extrapolated below its data, would cross zero; theta_range_deg, the slopes it was fitted on
+(outside, the models still compute and flag the result, see :meth:`Closures.notes`).
+
+The application's default set is ``dem2d`` (fitted on our 2D DEM, issue 6); ``default`` is the
+provisional set that preceded it, still loadable by name.
 """
 
 from __future__ import annotations
@@ -17,7 +23,10 @@ from importlib import resources
 
 import numpy as np
 
-__all__ = ["Closures", "closures", "list_closures", "load_closures"]
+__all__ = ["Closures", "closures", "list_closures", "load_closures", "DEFAULT_SET"]
+
+#: the closure set used when none is named (the DEM-calibrated set, issue 6; "default" is the provisional one)
+DEFAULT_SET = "dem2d"
 
 #: parameter -> units accepted in a data file
 _UNITS = {
@@ -29,7 +38,11 @@ _UNITS = {
     "tau_zm": ("sqrt(H/g)", "s"),
     "tau_sl": ("sqrt(H/g)", "s"),
     "c_mu": ("1",),
+    "alpha_sl0_min_deg": ("deg",),
+    "theta_range_deg": ("deg",),
 }
+#: parameters a set file may leave out (None: no floor of alpha_sl0, no calibrated range)
+_OPTIONAL = ("alpha_sl0_min_deg", "theta_range_deg")
 
 
 @dataclass(frozen=True)
@@ -45,6 +58,11 @@ class Closures:
                      ``tau_unit`` ("sqrt(H/g)": multiples of sqrt(H/g); "s": seconds)
     c_mu, c_mu_theta_deg: fitted friction mu_fit = c_mu(theta)*mu_zm, a table in theta
                      (one entry = constant), paper 4.2.2
+    alpha_sl0_min_deg: optional floor, alpha_sl0 = max(a*theta + b, alpha_sl0_min) (None: no floor,
+                     alpha_sl0 <= 0 is an error); the smallest free-surface angle over the dead zone
+                     measured in the calibration runs
+    theta_range_deg: optional (lo, hi), the slopes the set was fitted on; outside it the models
+                     compute and flag the result (None: no range known)
     provenance:      parameter name -> why this value
     """
 
@@ -62,6 +80,8 @@ class Closures:
     provisional: bool = True
     description: str = ""
     provenance: dict = field(default_factory=dict)
+    alpha_sl0_min_deg: float | None = None
+    theta_range_deg: tuple | None = None
 
     def __post_init__(self):
         for key in ("a", "b_deg", "theta_min_deg", "phi_zm", "e", "tau_zm", "tau_sl"):
@@ -88,11 +108,66 @@ class Closures:
             raise ValueError("closures.c_mu_theta_deg must be strictly increasing")
         object.__setattr__(self, "c_mu", c)
         object.__setattr__(self, "c_mu_theta_deg", th)
+        fl = self.alpha_sl0_min_deg
+        if fl is not None:
+            if (isinstance(fl, (bool, np.bool_)) or not isinstance(fl, (int, float, np.integer, np.floating))
+                    or not (math.isfinite(fl) and 0.0 < fl <= 90.0)):
+                raise ValueError(f"closures.alpha_sl0_min_deg must be a number in (0, 90] deg or None, got {fl!r}")
+            object.__setattr__(self, "alpha_sl0_min_deg", float(fl))
+        rg = self.theta_range_deg
+        if rg is not None:
+            try:
+                lo, hi = (float(x) for x in rg)
+            except (TypeError, ValueError):
+                raise ValueError(f"closures.theta_range_deg must be a pair [lo, hi] of finite angles in deg "
+                                 f"with lo < hi, or None, got {rg!r}") from None
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise ValueError(f"closures.theta_range_deg must be a pair [lo, hi] of finite angles in deg "
+                                 f"with lo < hi, got {rg!r}")
+            object.__setattr__(self, "theta_range_deg", (lo, hi))
 
     # --- closure laws (paper 4.1) -------------------------------------------------------
+    def alpha_sl0_linear_deg(self, theta_deg):
+        """The linear closure a*theta + b [deg], before any floor (4.1 (i))."""
+        return self.a * np.asarray(theta_deg, float) + self.b_deg  # paper 4.1 (i)
+
+    def alpha_sl0_deg(self, theta_deg):
+        """Steady free-surface angle to the bed [deg]: max(a*theta + b, alpha_sl0_min) (4.1 (i), floored)."""
+        lin = self.alpha_sl0_linear_deg(theta_deg)  # paper 4.1 (i)
+        if self.alpha_sl0_min_deg is None:
+            return lin
+        # floor: a free surface sloping toward the wall (alpha_sl < 0) is unphysical for the backwater
+        return np.maximum(lin, self.alpha_sl0_min_deg)
+
     def alpha_sl0(self, theta_deg):
-        """Steady free-surface angle to the bed [rad]: alpha_sl0 = a*theta + b (4.1 (i))."""
-        return np.deg2rad(self.a * np.asarray(theta_deg, float) + self.b_deg)
+        """Steady free-surface angle to the bed [rad]: alpha_sl0 = a*theta + b (4.1 (i)), floored at
+        alpha_sl0_min_deg when the set gives one."""
+        return np.deg2rad(self.alpha_sl0_deg(theta_deg))
+
+    def alpha_sl0_floored(self, theta_deg):
+        """True where the floor alpha_sl0_min_deg replaces a*theta + b (always False without a floor)."""
+        if self.alpha_sl0_min_deg is None:
+            return np.zeros(np.shape(theta_deg), bool) if np.ndim(theta_deg) else False
+        return self.alpha_sl0_linear_deg(theta_deg) < self.alpha_sl0_min_deg
+
+    def in_range(self, theta_deg):
+        """True if theta_deg lies in theta_range_deg (inclusive), or if the set gives no range."""
+        if self.theta_range_deg is None:
+            return True
+        lo, hi = self.theta_range_deg
+        return bool(lo <= float(theta_deg) <= hi)
+
+    def notes(self, theta_deg):
+        """The messages that flag a result at the slope theta_deg: outside the calibrated range, floor applied."""
+        th = float(theta_deg)
+        out = []
+        if not self.in_range(th):
+            lo, hi = self.theta_range_deg
+            out.append(f"theta = {th:g} deg is outside the calibrated range [{lo:g}, {hi:g}] of closure set {self.name}")
+        if self.alpha_sl0_floored(th):
+            out.append(f"alpha_sl0 = a*theta+b = {float(self.alpha_sl0_linear_deg(th)):.4g} deg floored to "
+                       f"{self.alpha_sl0_min_deg:g} deg (closures.alpha_sl0_min_deg of set {self.name})")
+        return tuple(out)
 
     def alpha_zm0(self, theta_deg):
         """Steady dead-zone angle to the bed [rad]: alpha_zm0 = theta - theta_min (4.1 (iii))."""
@@ -152,7 +227,7 @@ def _from_dict(data, source):
     unknown = set(params) - set(_UNITS)
     if unknown:
         raise ValueError(f"{source}: unknown parameter(s) {sorted(unknown)}")
-    p = {k: _param(params, k, source) for k in _UNITS}
+    p = {k: _param(params, k, source) for k in _UNITS if k not in _OPTIONAL or k in params}
     if p["tau_zm"]["unit"] != p["tau_sl"]["unit"]:
         raise ValueError(f"{source}: tau_zm and tau_sl must have the same unit")
     cmu = p["c_mu"]
@@ -175,11 +250,32 @@ def _from_dict(data, source):
         provisional=bool(meta["provisional"]),
         description=str(meta.get("description", "")),
         provenance={k: str(v["provenance"]) for k, v in p.items()},
+        alpha_sl0_min_deg=_optional_number(p, "alpha_sl0_min_deg", source),
+        theta_range_deg=_optional_pair(p, "theta_range_deg", source),
     )
 
 
-def closures(name="default"):
-    """The shipped closure set ``name`` (see :func:`list_closures`)."""
+def _optional_number(p, key, source):
+    if key not in p:
+        return None
+    v = p[key]["value"]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError(f"{source}: parameter {key!r} must be a number, got {v!r}")
+    return float(v)
+
+
+def _optional_pair(p, key, source):
+    if key not in p:
+        return None
+    v = p[key]["value"]
+    if not isinstance(v, list) or len(v) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                          for x in v):
+        raise ValueError(f"{source}: parameter {key!r} must be a pair [lo, hi] of numbers, got {v!r}")
+    return (float(v[0]), float(v[1]))
+
+
+def closures(name=DEFAULT_SET):
+    """The shipped closure set ``name`` (see :func:`list_closures`); default: :data:`DEFAULT_SET`."""
     names = list_closures()
     if name not in names:
         raise ValueError(f"closures: unknown set {name!r}; shipped sets: {names}")

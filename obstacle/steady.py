@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _checks
-from .closures import Closures
+from .closures import DEFAULT_SET, Closures
 from .closures import closures as _named_closures
 from .estimates import estimates as _estimates
 from .geometry import control_volume
@@ -75,7 +75,7 @@ def F_f(mu, FT_w_, FT_d_):
 
 # --- options shared with the transient model ------------------------------------------------
 def _options(closures, e, beta, k, eq13, FTd_sign, beta_one):
-    cl = _named_closures("default") if closures is None else closures
+    cl = _named_closures(DEFAULT_SET) if closures is None else closures
     if isinstance(cl, str):
         cl = _named_closures(cl)
     if not isinstance(cl, Closures):
@@ -96,6 +96,8 @@ class SteadyResult:
     FN = sum(parts); also FT_w, FT_d (in ``normal_parts``); geometry L, V0, alpha,
     alpha_zm, alpha_sl, delta_u, delta_h; rho0V0 (eq 12), mu_zm; pressure = FN/H;
     Cd_eq = FN/(1/2 rho u^2 H); estimates: rule_of_thumb, hydrostatic, bore.
+    Flags (as V0_clipped): alpha_sl0_floored (the set's floor alpha_sl0_min_deg replaced a*theta + b),
+    theta_outside_range (theta outside the set's calibrated theta_range_deg); warnings: their messages.
     """
 
     FN: float
@@ -117,6 +119,9 @@ class SteadyResult:
     Cd_eq: float
     estimates: dict
     inputs: dict = field(default_factory=dict)
+    alpha_sl0_floored: bool = False
+    theta_outside_range: bool = False
+    warnings: tuple = ()
 
     @property
     def theta_deg(self):
@@ -130,7 +135,7 @@ def steady_force(h, u, phi, theta_deg, H, rho_p, closures=None, *, beta=1.25, k=
 
     h, u, phi: incoming flow depth [m], depth-averaged velocity [m/s], volume fraction [-];
     theta_deg: slope [deg]; H: wall height [m]; rho_p: grain density [kg/m^3]; closures: a
-    Closures or a set name (default "default"). beta (velocity-profile coefficient, 5/4 Bagnold),
+    Closures or a set name (default: obstacle.closures.DEFAULT_SET, "dem2d"). beta (velocity-profile coefficient, 5/4 Bagnold),
     k (sigma_xx/sigma_yy), e (restitution; default from the set). eq13: "consistent" or
     "printed"; FTd_sign: "printed" or "momentum". Ablations (paper Fig. 5): ablate_FTd (FT_d = 0),
     delta_h_one (delta_h = delta_u = 1), beta_one (beta = 1). mu_fit: mu = c_mu(theta) mu_zm.
@@ -149,7 +154,7 @@ def steady_force(h, u, phi, theta_deg, H, rho_p, closures=None, *, beta=1.25, k=
     rho = rho_p * phi  # rho_bar = rho_p phi (section 2.1)
     rho_zm = rho_p * cl.phi_zm  # eq 12
     a_zm = float(cl.alpha_zm0(th_deg))  # 4.1 (iii)
-    a_sl = float(cl.alpha_sl0(th_deg))  # 4.1 (i)
+    a_sl = float(cl.alpha_sl0(th_deg))  # 4.1 (i): a*theta + b, floored at alpha_sl0_min_deg if the set has one
     cv = control_volume(h, H, a_zm, a_sl, e, eq13=eq13, delta_h_one=delta_h_one, clip_V0=clip_V0)
     mu = cl.mu_zm0()  # 4.1 (iv)
     if mu_fit:
@@ -172,4 +177,6 @@ def steady_force(h, u, phi, theta_deg, H, rho_p, closures=None, *, beta=1.25, k=
         FN=FN, parts=parts, normal_parts={"FT_w": ftw, "FT_d": ftd}, L=float(cv.L), V0=float(cv.V0),
         V0_raw=float(cv.V0_raw), V0_clipped=bool(cv.clipped), alpha=float(cv.alpha), alpha_zm=a_zm,
         alpha_sl=a_sl, delta_u=float(cv.delta_u), delta_h=float(cv.delta_h), rho_bar=rho, rho0V0=m, mu_zm=mu,
-        pressure=FN / H, Cd_eq=FN / q if q > 0 else math.nan, estimates=est, inputs=inputs)
+        pressure=FN / H, Cd_eq=FN / q if q > 0 else math.nan, estimates=est, inputs=inputs,
+        alpha_sl0_floored=bool(cl.alpha_sl0_floored(th_deg)), theta_outside_range=not cl.in_range(th_deg),
+        warnings=cl.notes(th_deg))

@@ -62,7 +62,10 @@ class TransientResult:
     M_impact: the momentum M(t_i) that the closures put into the control volume at impact (its step
     from 0 is not differentiated: the impulse -M_impact is left out of F_mv);
     flags: V0_clipped, mu_clipped, FN_negative (boolean arrays; FN is never clipped: a negative
-    value, possible just after impact where F_mv < 0 outweighs the rest, is reported as it is).
+    value, possible just after impact where F_mv < 0 outweighs the rest, is reported as it is);
+    alpha_sl0_floored (the set's floor alpha_sl0_min_deg replaced a*theta + b) and theta_outside_range
+    (theta outside the set's calibrated theta_range_deg), True on the active samples when they hold;
+    warnings: the messages of these two (whether or not the flow reaches the wall).
     """
 
     t: np.ndarray
@@ -88,6 +91,7 @@ class TransientResult:
     active: np.ndarray
     flags: dict
     inputs: dict = field(default_factory=dict)
+    warnings: tuple = ()
 
     @property
     def FN_max(self):
@@ -142,7 +146,7 @@ def transient_force(t, h, u, phi, theta_deg, H, rho_p, closures=None, *, beta=1.
         raise ValueError("closures.tau_zm = 0 with tau_sl > 0: a finite dead zone under a vertical free surface "
                          "makes V0 infinite at impact; use tau_zm > 0 or both 0")
     a_zm0 = float(cl.alpha_zm0(th_deg))
-    a_sl0 = float(cl.alpha_sl0(th_deg))
+    a_sl0 = float(cl.alpha_sl0(th_deg))  # 4.1 (i): a*theta + b, floored at alpha_sl0_min_deg if the set has one
     # at the impact sample itself (tau = 0) the closures are evaluated at tau = 1e-200 (tau_zm + tau_sl):
     # the angles are pi/2 to the last bit, but L and tan(alpha_sl) L take their right limits
     tau_c = np.where(active, np.maximum(tau, 1e-200 * (tz + ts)), 0.0)
@@ -198,5 +202,8 @@ def transient_force(t, h, u, phi, theta_deg, H, rho_p, closures=None, *, beta=1.
         normal_parts={"FT_w": ftw, "FT_d": ftd}, L=L, V0=V0,
         alpha=cv.alpha, alpha_zm=a_zm, alpha_sl=a_sl, delta_u=cv.delta_u, delta_h=cv.delta_h, rho_bar=rho,
         rho0V0=np.where(active, m, 0.0), mu_zm=mu, M_impact=M_impact, momentum=momentum, pressure=FN / H, Cd_eq=cd, estimates=est,
-        t_impact=t_imp, active=active, flags={"V0_clipped": active & cv.clipped, "mu_clipped": mu_clipped, "FN_negative": FN < 0},
-        inputs=inputs)
+        t_impact=t_imp, active=active,
+        flags={"V0_clipped": active & cv.clipped, "mu_clipped": mu_clipped, "FN_negative": FN < 0,
+               "alpha_sl0_floored": active & bool(cl.alpha_sl0_floored(th_deg)),
+               "theta_outside_range": active & (not cl.in_range(th_deg))},
+        inputs=inputs, warnings=cl.notes(th_deg))

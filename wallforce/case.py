@@ -78,7 +78,8 @@ SECTIONS: dict[str, dict[str, Field]] = {
                           doc="wall height H, or 'h_max' for the maximum incoming depth"),
     },
     "model": {
-        "closures": Field("str", default="default", doc="a closure set of the obstacle model"),
+        "closures": Field("str", default="dem2d",  # = obstacle.DEFAULT_SET, the DEM-calibrated set (issue 6)
+                          doc="a closure set of the obstacle model (default: the DEM-calibrated dem2d)"),
         "fidelity": Field("str", default="auto", choices=("auto", "steady", "transient")),
         "quasi_steady_tol": Field("float", default=0.05, lo=0.0, hi=1.0, lo_open=True, hi_open=True,
                                   doc="auto fidelity: steady if it changes the peak and L1 of FN(t) by less"),

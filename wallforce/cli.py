@@ -37,8 +37,9 @@ def _add_model_options(p):
     p.add_argument("--wall-height-m", type=_positive("--wall-height-m"), default=None,
                    help="wall height H (m); default: the maximum incoming depth")
     p.add_argument("--rho-p", type=_positive("--rho-p"), default=2450.0, help="grain density ρ_p (kg/m³)")
-    p.add_argument("--phi", type=_positive("--phi"), default=None, help="volume fraction φ (default: the file's, else 0.58)")
-    p.add_argument("--closures", default="default", help="closure set of the obstacle model")
+    p.add_argument("--phi", type=_positive("--phi"), default=None, help="volume fraction φ (default: the file's, else min(0.58, φ_zm of the closure set))")
+    p.add_argument("--closures", default="dem2d",  # = obstacle.DEFAULT_SET (issue 6)
+                   help="closure set of the obstacle model (default: dem2d, DEM-calibrated; \"default\" is the provisional set)")
     p.add_argument("--fidelity", choices=("auto", "steady", "transient"), default="auto")
     p.add_argument("--k", type=_positive("--k"), default=1.0, help="earth-pressure coefficient k")
     p.add_argument("--beta", type=_positive("--beta"), default=1.25, help="velocity-profile coefficient β")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,13 @@ from .errors import UserError
 from .outdir import atomic_output, check_target
 from .outputs import FORCE_PARTS, force_columns, versions, write_csv
 
-DEFAULT_PHI = 0.58
+DEFAULT_PHI = 0.58  # glass beads, 3D convention; capped at the closure set's phi_zm (default_phi)
+
+
+def default_phi(cl):
+    """φ when neither --phi nor the file gives one: min(0.58, φ_zm of the closure set), since the model
+    needs φ <= φ_zm (eq 12); dem2d's φ_zm (0.517, 3D-equivalent) is below 0.58."""
+    return min(DEFAULT_PHI, cl.phi_zm)
 
 
 def read_hydrograph(path) -> dict:
@@ -81,6 +88,9 @@ def _closures(name, theta_deg, flag="--closures"):
                         field="--theta-deg")
     if not theta_deg < 90:
         raise UserError(f"must lie in (θ_min, 90) (got {theta_deg:g})", field="--theta-deg")
+    from .scene import check_alpha_sl0
+
+    check_alpha_sl0(cl, theta_deg, field="--theta-deg")
     return cl
 
 
@@ -92,7 +102,7 @@ def force_from_hydrograph(args) -> int:
     cl = _closures(args.closures, args.theta_deg)
     if args.phi is not None and not 0 < args.phi < 1:
         raise UserError(f"must lie in (0, 1) (got {args.phi:g})", field="--phi")
-    phi = hyd.get("phi", np.full_like(hyd["t_s"], args.phi or DEFAULT_PHI))
+    phi = hyd.get("phi", np.full_like(hyd["t_s"], args.phi or default_phi(cl)))
     H = args.wall_height_m if args.wall_height_m is not None else float(hyd["h_m"].max())
     if not H > 0:
         raise UserError("the hydrograph has h = 0 throughout: give --wall-height-m", source=args.hydrograph)
@@ -109,7 +119,8 @@ def force_from_hydrograph(args) -> int:
     summ = {"hydrograph": str(args.hydrograph), "theta_deg": args.theta_deg, "wall_height_m": H,
             "closures": args.closures, "peak_FN_N_per_m": float(res.FN[i]), "peak_time_s": float(hyd["t_s"][i]),
             "peak_parts_N_per_m": {p: float(res.parts[p][i]) for p in FORCE_PARTS},
-            "fidelity": fid, "fidelity_reason": why, "versions": versions()}
+            "fidelity": fid, "fidelity_reason": why, "model_warnings": list(getattr(res, "warnings", ())),
+            "versions": versions()}
     with atomic_output(out, force=args.force) as d:
         write_csv(d / "force.csv", force_columns(hyd["t_s"], res, H))
         write_csv(d / "incoming.csv", {"t_s": hyd["t_s"], "h_m": hyd["h_m"], "u_m_s": hyd["u_m_s"], "phi": phi})
@@ -118,6 +129,8 @@ def force_from_hydrograph(args) -> int:
         (d / "summary.json").write_text(json.dumps(summ, indent=2), encoding="utf-8")
         report.write_report(d / "report.html", f"wallforce force — {Path(args.hydrograph).name}", summ, pngs)
     print(f"peak FN = {res.FN[i]:.4g} N/m at t = {hyd['t_s'][i]:.4g} s ({fid} model) -> {out}")
+    for w in summ["model_warnings"]:
+        print(f"warning: {w}", file=sys.stderr)
     return 0
 
 
@@ -134,11 +147,11 @@ def _theta_range(text):
 def steady(args) -> int:
     from . import plots
 
-    phi = DEFAULT_PHI if args.phi is None else args.phi
+    cl = _closures(args.closures, args.theta_deg)
+    phi = default_phi(cl) if args.phi is None else args.phi
     if not 0 < phi < 1:
         raise UserError(f"must lie in (0, 1) (got {phi:g})", field="--phi")
     H = args.wall_height_m if args.wall_height_m is not None else args.h_m
-    cl = _closures(args.closures, args.theta_deg)
     thetas = _theta_range(args.theta_range) if args.theta_range else np.array([args.theta_deg])
     if args.theta_range:
         for th in thetas:
@@ -156,6 +169,8 @@ def steady(args) -> int:
                      **{p: float(s.parts[p]) for p in FORCE_PARTS}, "L_m": float(s.L), "V0_m2": float(s.V0),
                      "alpha_deg": float(np.degrees(s.alpha)), "Cd_eq": float(s.Cd_eq),
                      **{f"{e}_N_per_m": float(v) for e, v in s.estimates.items()}})
+        for w in s.warnings:  # the closure set's range / floor flags
+            print(f"warning: {w}", file=sys.stderr)
     keys = list(rows[0])
     print(" ".join(f"{k:>13s}" for k in keys))
     for r in rows:

@@ -73,6 +73,7 @@ def scene_summary(r) -> dict:
             "note": "steady model at the largest incoming momentum flux h ū² of the hydrograph"},
         "fidelity": r.fidelity,
         "fidelity_reason": r.fidelity_reason,
+        "model_warnings": list(getattr(r.force, "warnings", ())),  # closure set: outside its range, floor applied
         "grid": r.grid,
         "mass_balance": r.flow.mass,
         "n_steps": r.flow.n_steps,

@@ -19,6 +19,7 @@ control-volume model's business.
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -138,7 +139,20 @@ def closures_for(case: dict, src: str):
         raise UserError(f"must exceed the dead-zone angle θ_min = {theta_min:g}° of closure set {name!r}"
                         f" (got {theta:g}); the control-volume model has no dead zone below it",
                         source=src, field="[slope] theta_deg")
+    check_alpha_sl0(cl, theta, source=src, field="[slope] theta_deg")
     return cl
+
+
+def check_alpha_sl0(cl, theta, **where):
+    """UserError if the set's alpha_sl0 = a θ + b (floored if it has alpha_sl0_min_deg, paper 4.1 (i))
+    is not in (0, 90] deg at θ."""
+    a_sl = float(cl.alpha_sl0_deg(theta))
+    if not 0.0 < a_sl <= 90.0:
+        raise UserError(f"closure set {cl.name!r} gives α_sl0 = aθ + b = {a_sl:.3g}° at θ = {theta:g}° (accepted: "
+                        "0 < α_sl0 ≤ 90°; the set has no floor closures.alpha_sl0_min_deg for the slopes below "
+                        "its fit)" if cl.alpha_sl0_min_deg is None else
+                        f"closure set {cl.name!r} gives α_sl0 = {a_sl:.3g}° at θ = {theta:g}° (accepted: 0 < α_sl0 ≤ 90°)",
+                        **where)
 
 
 def model_options(case: dict) -> dict:
@@ -162,6 +176,7 @@ class QuasiSteadyResult:
     estimates: dict
     pressure: np.ndarray
     t_impact: float
+    warnings: tuple = ()  # the closure set's flags at θ (SteadyResult.warnings)
 
 
 def quasi_steady_force(t, h, u, phi, *, theta_deg, H, rho_p, closures, **opts) -> QuasiSteadyResult:
@@ -170,6 +185,7 @@ def quasi_steady_force(t, h, u, phi, *, theta_deg, H, rho_p, closures, **opts) -
     parts = {p: np.zeros(n) for p in ("FN_d", "FN_h", "FN_w", "F_f", "F_mv")}
     est = {e: np.zeros(n) for e in ("rule_of_thumb", "hydrostatic", "bore")}
     FN = np.zeros(n)
+    warnings = ()
     from obstacle.transient import H_IMPACT_FRACTION
 
     hit = np.flatnonzero(h > H_IMPACT_FRACTION * H)  # the impact threshold of ob.transient_force
@@ -178,11 +194,13 @@ def quasi_steady_force(t, h, u, phi, *, theta_deg, H, rho_p, closures, **opts) -
         s = ob.steady_force(h=h[i], u=u[i], phi=phi[i], theta_deg=theta_deg, H=H, rho_p=rho_p,
                             closures=closures, **opts)
         FN[i] = s.FN
+        warnings = s.warnings
         for p in parts:
             parts[p][i] = s.parts[p]
         for e in est:
             est[e][i] = s.estimates[e]
-    return QuasiSteadyResult(t=t, FN=FN, parts=parts, estimates=est, pressure=FN / H, t_impact=t_imp)
+    return QuasiSteadyResult(t=t, FN=FN, parts=parts, estimates=est, pressure=FN / H, t_impact=t_imp,
+                             warnings=warnings)
 
 
 def forces(t, h, u, phi, *, theta_deg, H, rho_p, closures, fidelity, tol, **opts):
@@ -290,4 +308,6 @@ def run_case_file(path, out=None, force=False, progress=True) -> int:
     fn, tp = result.peak
     print(f"{case['case']['name']}: peak FN = {fn:.4g} N/m at t = {tp:.3f} s, H = {result.H:.4g} m, "
           f"fidelity {result.fidelity}, dx = {result.flow.dx:.3g} m -> {out}")
+    for w in getattr(result.force, "warnings", ()):  # also in summary.json["model_warnings"]
+        print(f"warning: {w}", file=sys.stderr)
     return 0

@@ -35,8 +35,8 @@ def test_bore_at_rest_is_hydrostatic():
     assert float(ob.bore_force(1400.0, 0.0, 1.0, th)) == 0.0
 
 
-def test_estimates_in_results(example):
-    s = ob.steady_force(**example)
-    s3 = ob.steady_force(**example, Cd=3.0)
+def test_estimates_in_results(example, cl):
+    s = ob.steady_force(**example, closures=cl)
+    s3 = ob.steady_force(**example, closures=cl, Cd=3.0)
     assert s3.estimates["rule_of_thumb"] == pytest.approx(1.5 * s.estimates["rule_of_thumb"])
     assert s.estimates["bore"] > s.estimates["hydrostatic"]

@@ -5,7 +5,7 @@ import obstacle as ob
 from obstacle import plots
 
 PNG = b"\x89PNG\r\n\x1a\n"
-EX = dict(h=0.01, u=0.8, phi=0.58, H=0.01, rho_p=2450.0)
+EX = dict(h=0.01, u=0.8, phi=0.58, H=0.01, rho_p=2450.0, closures="default")  # the provisional set, 16-32 deg
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +19,7 @@ def sweep():
 def transient():
     t = np.linspace(0, 1, 401)
     h = 0.02 * np.clip(t - 0.1, 0, None) / 0.15 * np.exp(1 - np.clip(t - 0.1, 0, None) / 0.15)
-    return ob.transient_force(t, h, 0.8, 0.58, theta_deg=22.0, H=0.02, rho_p=2450.0)
+    return ob.transient_force(t, h, 0.8, 0.58, theta_deg=22.0, H=0.02, rho_p=2450.0, closures="default")
 
 
 def _is_png(p):

@@ -136,7 +136,10 @@ def test_beta_k_e_options(cl, example):
     assert ob.steady_force(**example, closures=cl, e=0.5).FN == s.FN
     assert ob.steady_force(**example, closures=cl, e=0.8).delta_u > s.delta_u
     assert ob.steady_force(**example, closures="default").FN == s.FN
-    assert ob.steady_force(**example).FN == s.FN  # the default set
+    # no set named: the library's default set, DEFAULT_SET = "dem2d" (the provisional "default" by name only)
+    ex = dict(example, phi=0.99 * ob.closures(ob.DEFAULT_SET).phi_zm)
+    assert ob.DEFAULT_SET == "dem2d"
+    assert ob.steady_force(**ex).FN == ob.steady_force(**ex, closures=ob.closures("dem2d")).FN
 
 
 def test_mu_fit_scales_friction(cl, example):
@@ -158,6 +161,6 @@ def test_mu_fit_scales_friction(cl, example):
     (dict(k=-1.0), "k"), (dict(eq13="garbled"), "eq13"), (dict(FTd_sign="up"), "FTd_sign"),
     (dict(closures=3), "closures"),
 ])
-def test_bad_inputs_raise_naming_the_parameter(example, kw, word):
+def test_bad_inputs_raise_naming_the_parameter(example, cl, kw, word):
     with pytest.raises(ValueError, match=word):
-        ob.steady_force(**dict(example, **kw))
+        ob.steady_force(**{**example, "closures": cl, **kw})  # the provisional set (theta_min = 12 deg)

@@ -11,7 +11,7 @@ length_m = 1.2
 
 [material]
 rho_p = 2450.0
-phi = 0.58
+phi = 0.5
 
 [rheology]
 law = "pouliquen"

@@ -27,7 +27,7 @@ CASE_EDITS = [
     ("nan", lambda t: edit(t, "length_m = 1.2", "length_m = nan"), "[slope] length_m"),
     ("inf", lambda t: edit(t, "rho_p = 2450.0", "rho_p = inf"), "[material] rho_p"),
     ("negative depth", lambda t: edit(t, "depth_m = 0.03", "depth_m = -0.03"), "[release] depth_m"),
-    ("phi above 1", lambda t: edit(t, "phi = 0.58", "phi = 1.3"), "[material] phi"),
+    ("phi above 1", lambda t: edit(t, "phi = 0.5", "phi = 1.3"), "[material] phi"),
     ("unknown law", lambda t: edit(t, 'law = "pouliquen"', 'law = "bingham"'), "[rheology] law"),
     ("unknown rheology set", lambda t: edit(t, '"dem2d_provisional"', '"nope"'), "[rheology] set"),
     ("law key of another law", lambda t: edit(t, 'set = "dem2d_provisional"',

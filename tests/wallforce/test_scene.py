@@ -141,14 +141,15 @@ def test_auto_grid_takes_the_coarsest_agreeing_grid():
 
 def test_steady_command_matches_the_model(tmp_path, capsys):
     out = tmp_path / "st"
-    rc = main(["steady", "--h-m", "0.01", "--u-m-s", "0.8", "--theta-deg", "28", "--phi", "0.58",
+    rc = main(["steady", "--h-m", "0.01", "--u-m-s", "0.8", "--theta-deg", "28", "--phi", "0.5",
                "--theta-range", "16:32:4", "--out", str(out)])
     assert rc == 0
     with open(out / "steady.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert [float(r["theta_deg"]) for r in rows] == [16, 20, 24, 28, 32]
-    s = ob.steady_force(h=0.01, u=0.8, phi=0.58, theta_deg=28.0, H=0.01, rho_p=2450.0, closures=ob.closures("default"))
-    assert float(rows[3]["FN_N_per_m"]) == pytest.approx(s.FN, rel=1e-9)
+    # the command's default closure set is the library's default, dem2d
+    s = ob.steady_force(h=0.01, u=0.8, phi=0.5, theta_deg=28.0, H=0.01, rho_p=2450.0, closures=ob.closures())
+    assert float(rows[3]["FN_N_per_m"]) == pytest.approx(s.FN, rel=1e-8)  # steady.csv: 9 significant digits (%.9g)
     assert (out / "steady_FN_over_H.png").exists()
     assert "FN_N_per_m" in capsys.readouterr().out
 
