@@ -107,7 +107,7 @@ class Station:
         # refine: the bulk is the strips inside [0.2 h, 0.8 h] (no partly filled edge strips)
         lo, hi = self.edges[:-1], self.edges[1:]
         core = (lo >= 0.2 * h) & (hi <= 0.8 * h)
-        if core.sum() >= 2:
+        if core.sum() >= 2 and phi[core].mean() > 0:  # (a few saltating grains can leave the core strips empty)
             phib = float(phi[core].mean())
             h = tot / phib
         ubar = au.sum() / a.sum()
@@ -283,6 +283,29 @@ def dead_zone_geometry(x_rel, top, fs, H):
         out["alpha_sl_deg"] = fs_angle(out["L_line_m"])
     out["alpha_sl_eq_deg"] = fs_angle(L_eq)
     return out
+
+
+def dead_zone_packing(x, y, r, x_w, Lx, x_rel, top, b, L, margin):
+    """Area fraction φ_2D of the dead zone's interior in one state (grains: centres x, y from the bed, radii r).
+
+    The time-averaged grid's mean over the dead cells (DeadZoneGrid.measure, ``phi2d_zm``) includes the cells
+    its top and its foot cut, which are part empty: it is biased low. Here the region is the dead zone of
+    :func:`dead_zone_geometry` (top profile ``top`` against x − x_w, basal layer ``b``, length ``L``) shrunk by
+    ``margin`` on every side: [−L + margin, −margin] × [b + margin, top(x) − margin]; φ_2D = the disc area of
+    the grains whose centres lie in it over its area. Returns (φ_2D, number of grains); (nan, 0) if empty."""
+    dx = wrap_dx(np.asarray(x, float), x_w, Lx)
+    y = np.asarray(y, float)
+    r = np.asarray(r, float)
+    if not (math.isfinite(L) and L > 2 * margin):
+        return math.nan, 0
+    top_at = np.interp(dx, x_rel, top)
+    sel = (dx > -L + margin) & (dx < -margin) & (y > b + margin) & (y < top_at - margin)
+    xs = np.linspace(-L + margin, -margin, 400)
+    band = np.clip(np.interp(xs, x_rel, top) - margin - (b + margin), 0.0, None)
+    area = float(np.sum(0.5 * (band[1:] + band[:-1]) * np.diff(xs)))
+    if area <= 0 or not sel.any():
+        return math.nan, 0
+    return float(np.sum(np.pi * r[sel] ** 2) / area), int(sel.sum())
 
 
 def running_mean(t, f, window):

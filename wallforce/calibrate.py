@@ -48,6 +48,7 @@ __all__ = ["register", "calibrate", "closures_toml", "rheology_section", "write_
 G = 9.81
 BETA_P_DEFAULT = 0.136  # Forterre & Pouliquen (2003), used only when no arrest data fix β_P and L apart
 E_DEM = 0.5  # restitution of the DEM contacts (dem/data/contact.toml)
+PHI_ZM_MIN_GRAINS = 30  # a run's interior dead-zone packing enters phi_zm when it counts this many grains
 
 
 @dataclasses.dataclass
@@ -96,6 +97,8 @@ def _steady_geometry(runs):
                      "alpha_zm_floodfill_deg": math.degrees(math.atan2(H, L_ff)) if L_ff and L_ff > 0 else math.nan,
                      "delta_h": dh, "alpha_rad": math.radians(0.5 * (a_zm + a_sl)),
                      "phi_zm": res.get("phi_zm", math.nan), "mu_zm": xc.measured_mu_zm(r), "chute": r.chute,
+                     "phi_zm_interior": res.get("phi_zm_interior") or math.nan,
+                     "phi_zm_interior_n": int(res.get("phi_zm_interior_n_grains") or 0),
                      "L_truncated": bool(L >= 0.95 * _dz_length(r))})
     return rows
 
@@ -238,6 +241,15 @@ def calibrate(data_dir=None, e=E_DEM, name="dem2d", only=None) -> Calibration:
                                 "phi_zm": g["phi_zm"], "run": g["run"]} for g in own]
         F["mu_zm"] = fits.weighted_mean([g["mu_zm"] for g in own], name="mu_zm")
         F["phi_zm"] = fits.weighted_mean([g["phi_zm"] for g in own], name="phi_zm")
+        # the grid's mean over the dead cells includes the part-empty cells at the zone's edges (biased low);
+        # the interior packing of the final states (make.py add_packing) is the measurement where it counts
+        # enough grains (>= PHI_ZM_MIN_GRAINS per run)
+        inner = [g for g in geo if g["phi_zm_interior_n"] >= PHI_ZM_MIN_GRAINS and math.isfinite(g["phi_zm_interior"])]
+        if len(inner) >= 2:
+            F["phi_zm_grid"] = F["phi_zm"]
+            F["phi_zm"] = fits.weighted_mean([g["phi_zm_interior"] for g in inner], name="phi_zm")
+            D["phi_zm_interior"] = [{"run": g["run"], "phi_zm_interior": g["phi_zm_interior"],
+                                     "n_grains": g["phi_zm_interior_n"], "phi_zm_grid": g["phi_zm"]} for g in inner]
         phi_zm = F["phi_zm"]["phi_zm"]
     elif ex is not None and len(ex["theta_deg"]):
         D["deadzone_extra"] = [dict(zip(ex, vals)) for vals in zip(*ex.values())]
@@ -314,8 +326,20 @@ def calibrate(data_dir=None, e=E_DEM, name="dem2d", only=None) -> Calibration:
         notes.append("fewer than 2 slopes with steady flowing runs: no Pouliquen fit")
     # --- transient closures -----------------------------------------------------------------
     a, b = F["alpha_sl0"]["a"], F["alpha_sl0"]["b_deg"]
+    # where the set holds: the slopes of the fitted runs, and a floor of alpha_sl0 = a theta + b (extrapolated
+    # below its data the line crosses zero; a free surface over the dead zone sloping toward the wall is
+    # unphysical): the smallest per-slope mean of the measured alpha_sl that is > 0
+    per_th = {}
+    for g_ in geo:
+        per_th.setdefault(g_["theta_deg"], []).append(g_["alpha_sl_deg"])
+    pos = sorted((float(np.mean(v)), t_) for t_, v in per_th.items() if np.mean(v) > 0)
+    floor, floor_theta = pos[0] if pos else (1.0, math.nan)
+    D["alpha_sl0_floor"] = {"value_deg": floor, "theta_deg": floor_theta,
+                            "per_slope_mean_deg": {f"{t_:g}": float(np.mean(v)) for t_, v in sorted(per_th.items())}}
+    theta_range = (float(th.min()), float(th.max()))
     base = ob.Closures(a=a, b_deg=b, theta_min_deg=tmin, phi_zm=min(phi_zm, 0.999), e=e, tau_zm=3.0,
-                       tau_sl=1.5, name=name, provisional=False)
+                       tau_sl=1.5, name=name, provisional=False, alpha_sl0_min_deg=floor,
+                       theta_range_deg=theta_range)
     relax = []
     for wr in xc.of_kind(runs, "avalanche_wall"):
         tw = xc.twin_of(runs, wr)
@@ -462,7 +486,7 @@ def closures_toml(cal: Calibration, date: str, version: str) -> str:
     param("a", _num(cl.a), "1",
           f"Slope of alpha_sl0 = a*theta + b (paper 4.1 (i)), weighted least squares of the measured free-surface "
           f"angle over the dead zone (line fit of the free surface of deadzone_steady.csv over [x_w - L, x_w], L where the "
-          f"dead zone's surface line meets the basal layer; wallforce.crosscheck.dead_zone_geometry) of the steady wall runs "
+          f"dead zone's surface line meets the basal layer; dem.observe.dead_zone_geometry) of the steady wall runs "
           f"{runs_geo} ({_seeds(geo)}): a = {fa['a']:.4g} +- {fa.se['a']:.2g} (se), {res_a}. Fitted {date}, {version}.")
     param("b_deg", _num(cl.b_deg), "deg",
           f"Offset of alpha_sl0 = a*theta + b, same fit: b = {fa['b_deg']:.4g} +- {fa.se['b_deg']:.2g} deg (se), "
@@ -480,13 +504,35 @@ def closures_toml(cal: Calibration, date: str, version: str) -> str:
                   f"(n = {fm.n}; sum of the x forces over the sum of the normal forces the grains exert on the base grains "
                   f"under [x_w - L, x_w]) against tan(theta_min) = "
                   f"{math.tan(math.radians(cl.theta_min_deg)):.3g} (closure (iv)).")
+    fl = D["alpha_sl0_floor"]
+    param("alpha_sl0_min_deg", _num(cl.alpha_sl0_min_deg), "deg",
+          f"Floor of the free-surface closure, alpha_sl0 = max(a*theta + b, alpha_sl0_min) (paper 4.1 (i) extended): "
+          f"the line fitted above crosses zero at theta = {-cl.b_deg / cl.a:.3g} deg, below its data, and a free "
+          f"surface over the dead zone sloping toward the wall (alpha_sl < 0) is unphysical for the backwater over a "
+          f"dead zone. The floor is the smallest per-slope mean of the measured alpha_sl that is > 0 (at "
+          f"{fl['theta_deg']:g} deg); per-slope means: "
+          + ", ".join(f"{k} deg: {v:.3g}" for k, v in fl["per_slope_mean_deg"].items()) + ".")
+    lo, hi = cl.theta_range_deg
+    lines.extend(["[parameters.theta_range_deg]", f"value = [{_num(lo)}, {_num(hi)}]", 'unit = "deg"',
+                  "provenance = " + _q(f"The slopes of the steady wall runs the set was fitted on ({runs_geo}); "
+                                       "outside them the model computes and flags its result."), ""])
     param("theta_min_deg", _num(cl.theta_min_deg), "deg",
           f"Dead-zone surface angle to the horizontal, theta_min = theta - alpha_zm0 (paper 4.1 (iii): 'the mean angle "
           f"of the dead zone with the horizontal'), alpha_zm0 the line fit of the dead zone's top (deadzone_steady.csv) "
-          f"over the columns above the slow basal layer (wallforce.crosscheck.dead_zone_geometry); mean over "
+          f"over the columns above the slow basal layer (dem.observe.dead_zone_geometry); mean over "
           f"the steady wall runs: {ft['theta_min_deg']:.4g} +- {ft.se['theta_min_deg']:.2g} deg (se), rms "
           f"{ft.rms:.3g} deg, n = {ft.n}.{slope_txt}{line_txt}{mu_txt}")
-    if "phi_zm" in F:
+    if "phi_zm" in F and "phi_zm_grid" in F:
+        fz, fg = F["phi_zm"], F["phi_zm_grid"]
+        per = ", ".join(f"{q['run']}: {q['phi_zm_interior']:.3g} ({q['n_grains']} grains)" for q in D["phi_zm_interior"])
+        pz = (f"Volume fraction in the dead zone (eq 12), 3D-equivalent convention phi = (2/3) phi_2D of the DEM "
+              f"(dem/observe.py): the interior of the dead zone (1 d inside its top, foot and basal layer) in the final "
+              f"state of each steady wall run (dem.observe.dead_zone_packing; cases/reference/dem/make.py "
+              f"--packing-only), mean over the runs counting >= {PHI_ZM_MIN_GRAINS} grains: {fz['phi_zm']:.4g} +- "
+              f"{fz.se['phi_zm']:.2g} (se), n = {fz.n} ({per}). The time-averaged grid's mean over the dead cells, "
+              f"{fg['phi_zm']:.4g} +- {fg.se['phi_zm']:.2g}, is lower: it includes the part-empty cells at the zone's "
+              f"edges.")
+    elif "phi_zm" in F:
         fz = F["phi_zm"]
         pz = (f"Volume fraction in the dead zone (eq 12), 3D-equivalent convention phi = (2/3) phi_2D of the DEM "
               f"(dem/observe.py): mean over the dead-zone cells (time-averaged grid, mean speed below the threshold) of "
@@ -601,7 +647,8 @@ def report_json(cal: Calibration) -> dict:
                 "extra": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in f.extra.items()}}
 
     return {"closures": {k: getattr(cal.closures, k) for k in ("a", "b_deg", "theta_min_deg", "phi_zm", "e",
-                                                                "tau_zm", "tau_sl", "c_mu", "c_mu_theta_deg")},
+                                                                "tau_zm", "tau_sl", "c_mu", "c_mu_theta_deg",
+                                                                "alpha_sl0_min_deg", "theta_range_deg")},
             "beta": cal.beta, "beta_se": cal.beta_se, "rheology": cal.rheology,
             "fits": {k: fitd(v) for k, v in cal.fits.items()}, "data": cal.data, "notes": cal.notes,
             "runs": cal.runs, "provisional": cal.provisional}

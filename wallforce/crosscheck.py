@@ -384,8 +384,12 @@ ALPHA_SL_FLOOR_DEG = 1.0
 
 
 def in_range(closures, theta_deg):
-    """(closures, note): the set itself where α_sl0(θ) = aθ + b > 0; else a copy whose b puts α_sl0(θ) at
+    """(closures, note). A set with its own floor (closures.alpha_sl0_min_deg, written by the calibration)
+    is used as it is, the note saying what the set flags at θ (floor applied, outside the calibrated range).
+    A set without: itself where α_sl0(θ) = aθ + b > 0; else a copy whose b puts α_sl0(θ) at
     ALPHA_SL_FLOOR_DEG (the linear fit extrapolated below its data crosses zero), with a note saying so."""
+    if getattr(closures, "alpha_sl0_min_deg", None) is not None:
+        return closures, "; ".join(closures.notes(theta_deg))
     a_sl = closures.a * theta_deg + closures.b_deg
     if a_sl > 0:
         return closures, ""
@@ -878,7 +882,8 @@ def markdown(cal, table, steady_rows, transient_rows, sh_rows):
     row("θ_min (line fit of the dead zone's top)", F.get("theta_min"), "theta_min_deg", "°")
     row("θ_min (triangle of the dead zone's area; check)", F.get("theta_min_area"), "theta_min_deg", "°")
     row("µ̄_zm measured (closure: tan θ_min = %.3g)" % math.tan(math.radians(cl.theta_min_deg)), F.get("mu_zm"), "mu_zm")
-    row("φ_zm", F.get("phi_zm"), "phi_zm")
+    row("φ_zm" + (" (interior of the final states)" if "phi_zm_grid" in F else ""), F.get("phi_zm"), "phi_zm")
+    row("φ_zm, grid mean over the dead cells (biased low by the edge cells; check)", F.get("phi_zm_grid"), "phi_zm")
     row("e best fit of δh = 1/(1 − κα) (closure uses %g)" % cl.e, F.get("delta_h"), "e")
     row("β (velocity profiles)", F.get("beta"), "beta")
     row("τ_zm (√(H/g))", F.get("tau_zm"), "tau_zm")

@@ -52,7 +52,7 @@ def test_floor_applied_exactly():
         assert bool(cl.alpha_sl0_floored(th))
     for th in (ths + 1e-9, ths + 0.5, 25.0, 32.0):
         assert float(cl.alpha_sl0_deg(th)) == cl.a * th + cl.b_deg
-        assert float(cl.alpha_sl0(th)) == float(base.alpha_sl0(th))  # bitwise the linear law
+        assert float(cl.alpha_sl0(th)) == float(np.deg2rad(base.a * th + base.b_deg))  # bitwise the linear law
         assert not cl.alpha_sl0_floored(th)
     # arrays: elementwise max
     th = np.array([ths - 2.0, ths + 2.0])
@@ -140,11 +140,13 @@ def test_without_floor_alpha_sl0_le_0_still_raises():
 
 
 def test_shipped_default_set_at_16_deg():
-    """dem2d at 16 deg: computed and flagged once the set has its floor, refused (as before) without it."""
+    """The shipped default set at 16 deg (below its data): floored and flagged where its floor exceeds
+    a*theta + b; refused (as before) if a set without a floor gave a*theta + b <= 0."""
     cl = ob.closures(ob.DEFAULT_SET)
     lin = cl.a * 16.0 + cl.b_deg
-    if lin > 0:
-        pytest.skip("the shipped default set has a*theta + b > 0 at 16 deg")
+    floored = cl.alpha_sl0_min_deg is not None and lin < cl.alpha_sl0_min_deg
+    if lin > 0 and not floored:
+        pytest.skip("the shipped default set has a*theta + b > 0 and above any floor at 16 deg")
     if cl.alpha_sl0_min_deg is None:
         with pytest.raises(ValueError, match="alpha_sl0"):
             ob.steady_force(phi=phi_of(cl), theta_deg=16.0, closures=cl, **STEADY)

@@ -122,12 +122,64 @@ def run_one(name, seed, log, redo=False):
     s = json.loads((tmp / "summary.json").read_text())
     s["command"] = f"python cases/reference/dem/make.py --seeds {seed} (case {src}, seed {seed})"
     s.update(note)
+    add_packing(s, tmp, raw)
     (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
     if dest.exists():
         shutil.rmtree(dest)
     tmp.rename(dest)
     log(f"done {dest.name}: {time.time() - t0:.0f} s, {summary['particle_steps_per_s'] / 1e6:.1f} M ps/s")
     tabulate()
+
+
+def add_packing(summary, ref_dir: Path, raw_dir: Path) -> bool:
+    """results.phi_zm_interior of a wall run: φ (3D-equivalent, (2/3) φ_2D) of the dead zone's interior in the
+    final state (raw_dir/state_final.npz; dem.observe.dead_zone_packing, margin 1 d), with its grain count.
+    The grid's phi_zm is biased low by the part-empty cells at the dead zone's edges. False if not possible."""
+    from dem.io import load_state
+    from dem.observe import dead_zone_geometry, dead_zone_packing
+    from dem.system import MOBILE
+
+    res = summary.get("results", {})
+    dzp = ref_dir / "deadzone_steady.csv"
+    stp = raw_dir / "state_final.npz"
+    if "wall_x_m" not in res or not dzp.exists() or not stp.exists():
+        return False
+    dz = _read_csv(dzp)
+    H = res["wall_height_m"]
+    g = dead_zone_geometry(dz["x_rel_wall_m"], dz["dead_zone_top_m"], dz["free_surface_m"], H)
+    st = load_state(stp)
+    d = summary["params"]["d_mean_m"]
+    mob = st["kind"] == MOBILE
+    Lx = summary.get("Lx_m") or _period(summary)
+    phi2, n = dead_zone_packing(st["x"][mob], st["y"][mob] - summary["y_bed_m"], 0.5 * st["d"][mob], res["wall_x_m"],
+                                Lx, dz["x_rel_wall_m"], dz["dead_zone_top_m"], g["b_m"], g["L_line_m"], d)
+    res["phi_zm_interior"] = 2.0 / 3.0 * phi2 if n else None
+    res["phi_zm_interior_n_grains"] = n
+    res["phi_zm_interior_method"] = ("final state, grains centred 1 d inside the dead zone above the basal layer "
+                                     "(dem.observe.dead_zone_packing), (2/3) phi_2D")
+    return True
+
+
+def _period(summary):
+    """The period of a periodic chute (m) from its case file, 0 for the open chutes."""
+    if summary.get("mode") != "periodic":
+        return 0.0
+    case = load_case(ROOT / "cases" / "dem" / f"{summary['case']}.toml")
+    return case["grains"]["length_d"] * summary["params"]["d_mean_m"]
+
+
+def packing_only():
+    """add_packing for every wall run present whose raw state is in out/dem_ref/ (rewrites summary.json)."""
+    for d in sorted(HERE.glob("*_s*")):
+        p = d / "summary.json"
+        if not p.exists():
+            continue
+        s = json.loads(p.read_text())
+        if add_packing(s, d, ROOT / "out" / "dem_ref" / d.name):
+            p.write_text(json.dumps(s, indent=2) + "\n")
+            r = s["results"]
+            print(f"{d.name}: phi_zm interior {r['phi_zm_interior']} ({r['phi_zm_interior_n_grains']} grains), "
+                  f"grid {r.get('phi_zm')}")
 
 
 def tabulate():
@@ -239,9 +291,16 @@ def main(argv=None):
     ap.add_argument("--hstop-seeds", type=int, nargs="+", default=[1], help="seeds of the h_stop probes")
     ap.add_argument("--redo", action="store_true", help="rerun runs already present (replaced when each finishes)")
     ap.add_argument("--tabulate-only", action="store_true")
+    ap.add_argument("--packing-only", action="store_true",
+                    help="add the dead zone's interior packing (phi_zm_interior) to the wall runs present, from their "
+                         "raw final states in out/dem_ref/")
     ap.add_argument("--markdown", action="store_true", help="print the key numbers as markdown tables")
     ap.add_argument("--docs", action="store_true", help="write those tables into docs/dem.md (between its markers)")
     a = ap.parse_args(argv)
+    if a.packing_only:
+        packing_only()
+        tabulate()
+        return
     if a.tabulate_only or a.markdown or a.docs:
         tabulate()
         if a.markdown:
