@@ -354,10 +354,16 @@ def calibrate(data_dir=None, e=E_DEM, name="dem2d", only=None) -> Calibration:
         win = float(np.median(np.diff(dz["t_s"]))) if len(dz["t_s"]) > 1 else 0.05
         tc = dz["t_s"] - 0.5 * win  # window centres
         # L(t): the dead zone above the slow basal layer where the run has it (dem.observe.dead_zone_geometry:
-        # where the line fit of its top meets the basal layer, as the steady theta_min; none -> alpha = pi/2);
-        # the flood fill (L_m) otherwise, which at low slopes also catches the basal layer
-        Lt = np.nan_to_num(dz["L_line_m"], nan=0.0) if "L_line_m" in dz else dz["L_m"]
-        a_zm = np.where(Lt > 0, np.arctan2(wr.H, np.where(Lt > 0, Lt, 1.0)), 0.5 * math.pi)
+        # where the line fit of its top meets the basal layer, as the steady theta_min; a window where no such
+        # line exists is dropped from the fit, not read as alpha = pi/2); the flood fill (L_m) otherwise, which
+        # at low slopes also catches the basal layer
+        if "L_line_m" in dz:
+            Lt = dz["L_line_m"]
+            ok_L = np.isfinite(Lt) & (Lt > 0) & (Lt <= _dz_length(wr))  # beyond the grid: not measured
+            a_zm = np.where(ok_L, np.arctan2(wr.H, np.where(ok_L, Lt, 1.0)), np.nan)
+        else:
+            Lt = dz["L_m"]
+            a_zm = np.where(Lt > 0, np.arctan2(wr.H, np.where(Lt > 0, Lt, 1.0)), 0.5 * math.pi)
         a_sl = np.radians(dz["alpha_sl_line_deg"] if "alpha_sl_line_deg" in dz else dz["alpha_sl_deg"])
         rec = {"run": wr.name, "theta_deg": wr.theta, "seed": wr.seed, "H_m": wr.H, "t_impact_s": t_i,
                "sqrt_H_g_s": math.sqrt(wr.H / G)}
