@@ -20,14 +20,14 @@ The rheology of the lab cases is the Pouliquen set `dem2d` of wallforce/data/rhe
 fitted on our 2D DEM by `wallforce calibrate` (issue 6; docs/validation.md). The closure set
 of the wall model is `dem2d` too (obstacle/data/dem2d.toml, fitted by the same calibration), the
 application's default; the provisional `default` set stays loadable by name. At 16 and 18 deg,
-where the fitted alpha_sl0 = a*theta + b extrapolated below its data is <= 0, it is floored at
-the set's alpha_sl0_min_deg (paper 4.1 (i), docs/model.md section 5) and the results are flagged.
+below the slopes the set was fitted on (its theta_range_deg), alpha_sl0 = a*theta + b falls under the
+set's floor alpha_sl0_min_deg (paper 4.1 (i), docs/model.md section 5); the results are flagged.
 
 The volume fraction of the flowing layer is phi = min(0.58, phi_zm of the closure set), rounded
 down to 4 decimals: the model needs phi <= phi_zm (eq 12, the dead zone at least as dense as the
-flow), and dem2d's phi_zm (0.517, 3D-equivalent) is below the flowing phi ~ 0.52-0.55 the DEM
-measures in the same convention (docs/validation.md); wallforce.crosscheck caps phi at phi_zm too.
-The provisional set (phi_zm = 0.64) allowed the 3D glass-bead value 0.58 (REFERENCE.md section 4).
+flow). dem2d's phi_zm (about 0.56, 3D-equivalent, the dead zone's interior in the DEM) is below the
+3D glass-bead value 0.58 (REFERENCE.md section 4) and above the DEM's flowing phi of 0.52-0.54, so
+the lab cases take phi = phi_zm: the grains the closures were calibrated on.
 """
 
 from __future__ import annotations

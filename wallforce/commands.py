@@ -22,7 +22,7 @@ DEFAULT_PHI = 0.58  # glass beads, 3D convention; capped at the closure set's ph
 
 def default_phi(cl):
     """φ when neither --phi nor the file gives one: min(0.58, φ_zm of the closure set), since the model
-    needs φ <= φ_zm (eq 12); dem2d's φ_zm (0.517, 3D-equivalent) is below 0.58."""
+    needs φ <= φ_zm (eq 12); dem2d's φ_zm (≈ 0.56, 3D-equivalent) is below 0.58."""
     return min(DEFAULT_PHI, cl.phi_zm)
 
 

@@ -45,8 +45,12 @@ def _run(root, name, summary, ts, dz=None, dz_steady=None):
         _write_csv(d / "deadzone_steady.csv", dz_steady)
 
 
-def make_synthetic(root: Path, seed=0, noise=1.0):
-    """DEM-format runs generated from TRUTH (the model itself for the forces) with known noise levels."""
+def make_synthetic(root: Path, seed=0, noise=1.0, long_chutes=False):
+    """DEM-format runs generated from TRUTH (the model itself for the forces) with known noise levels.
+
+    long_chutes: the wall runs are named as the 500 d chutes (steady_long_<θ>_wall) and short-chute decoys
+    (steady_<θ>_wall) with a wrong geometry (α_sl + 6°, a dead zone twice as long) are written beside them;
+    the calibration must fit on the long ones only."""
     rng = np.random.default_rng(seed)
     T = TRUTH
     cl = ob.Closures(a=T["a"], b_deg=T["b_deg"], theta_min_deg=T["theta_min_deg"], phi_zm=T["phi_zm"], e=T["e"],
@@ -86,9 +90,19 @@ def make_synthetic(root: Path, seed=0, noise=1.0):
             sl = math.tan(math.radians(th - T["theta_min_deg"])) * (1 + 0.03 * noise * rng.standard_normal())
             top = b0 + np.maximum(0.0, H - b0 + sl * x)
             fs = H + dh * h * 0.8 + math.tan(math.radians(a_sl)) * x
-            _run(root, f"steady_{th:g}_wall_s{s}", summ, {"t_s": t, "FN_N_m": fn_t, "h0_m": np.full(t.size, h),
-                                                          "u0_m_s": np.full(t.size, u), "phi0": np.full(t.size, 0.54)},
-                 dz_steady={"x_rel_wall_m": x, "dead_zone_top_m": top, "free_surface_m": fs})
+            tsd = {"t_s": t, "FN_N_m": fn_t, "h0_m": np.full(t.size, h), "u0_m_s": np.full(t.size, u),
+                   "phi0": np.full(t.size, 0.54)}
+            if long_chutes:
+                summ_l = dict(summ, case=f"steady_long_{th:g}_wall")
+                _run(root, f"steady_long_{th:g}_wall_s{s}", summ_l, tsd,
+                     dz_steady={"x_rel_wall_m": x, "dead_zone_top_m": top, "free_surface_m": fs})
+                top_d = b0 + np.maximum(0.0, H - b0 + 0.5 * sl * x)
+                fs_d = fs + math.tan(math.radians(6.0)) * x
+                _run(root, f"steady_{th:g}_wall_s{s}", summ, dict(tsd, FN_N_m=2 * fn_t),
+                     dz_steady={"x_rel_wall_m": x, "dead_zone_top_m": top_d, "free_surface_m": fs_d})
+            else:
+                _run(root, f"steady_{th:g}_wall_s{s}", summ, tsd,
+                     dz_steady={"x_rel_wall_m": x, "dead_zone_top_m": top, "free_surface_m": fs})
     calib = root / "calib"
     calib.mkdir()
     hs = np.array([3e-3, 5e-3, 8e-3, 12e-3, 20e-3])
@@ -142,6 +156,33 @@ def synthetic(tmp_path_factory):
     root = tmp_path_factory.mktemp("dem_synthetic")
     make_synthetic(root)
     return root, cb.calibrate(root)
+
+
+def test_long_chutes_are_fitted_and_scored_the_short_ones_are_diagnostics(tmp_path):
+    make_synthetic(tmp_path, seed=5, long_chutes=True)
+    runs = xc.load_runs(tmp_path)
+    assert {r.chute for r in runs if r.kind == "steady_wall"} == {"long", "short"}
+    assert all(r.chute == "" for r in runs if r.mode == "avalanche")
+    cal = cb.calibrate(tmp_path)
+    assert cal.data["steady_geometry_chute"] == "long"
+    assert {g["run"][:12] for g in cal.data["steady_geometry"]} == {"steady_long_"}
+    # the decoys' 6 deg steeper free surface would move b by ~6 deg: the fit is the truth's (as on the
+    # plain synthetic set, within its 4 se)
+    f = cal.fits["alpha_sl0"]
+    assert abs(f["b_deg"] - TRUTH["b_deg"]) < 4 * f.se["b_deg"]
+    assert abs(cal.closures.theta_min_deg - TRUTH["theta_min_deg"]) < 4 * cal.fits["theta_min"].se["theta_min_deg"]
+    # the set says where it holds: the fitted slopes, and a floor of alpha_sl0 = the smallest positive
+    # per-slope mean of the measured alpha_sl
+    assert cal.closures.theta_range_deg == (18.0, 30.0)
+    means = cal.data["alpha_sl0_floor"]["per_slope_mean_deg"]
+    assert cal.closures.alpha_sl0_min_deg == pytest.approx(min(v for v in means.values() if v > 0))
+    st = xc.steady_crosscheck(runs, cal.closures, cal.beta)
+    table = xc.summary_table(st, [], [])
+    scored = [r for r in table if r["met"] != ""]
+    assert scored and all(r["check"] == "steady FN" for r in scored)
+    assert len(scored) == 4  # one per slope of the long chutes
+    short = [r for r in table if "200 d chute" in r["check"]]
+    assert short and all(not math.isfinite(r["target"]) for r in short)
 
 
 # ------------------------------------------------------------------------------------------ unit fits
