@@ -192,28 +192,41 @@ def station_index(run, x_m):
     return int(np.argmin([abs(s["x_m"] - x_m) for s in st]))
 
 
-def incoming_flow(tw, x_m, window, phi_max=None):
-    """(t, h, ū, φ) at the station of run tw nearest x_m, smoothed by a running mean over ``window`` (s).
+def grain_content(ts, j):
+    """(a, ū, φ) of station j of a DEM time series: a = φ h, the grains' (3D-equivalent) volume per unit bed
+    area, nan -> 0, and ū (nan -> 0). a is what the DEM measures exactly; h = a/φ_bulk is not, where the
+    station holds a dilute cloud (a few saltating grains ahead of a front give φ_bulk ~ 1e-4 and h of metres).
+    So the depths fed to the model or compared with Savage-Hutter are a/φ_ref at the φ_ref they are used with
+    (the same grains at that packing)."""
+    h = np.nan_to_num(ts[f"h{j}_m"], nan=0.0)
+    phi = ts[f"phi{j}"]
+    a = np.where(np.isfinite(phi), h * np.nan_to_num(phi), 0.0)
+    u = np.nan_to_num(ts[f"u{j}_m_s"], nan=0.0)
+    return a, u, phi
 
-    h is the running mean of the station's h (nan -> 0); ū the running mean of the flux hū over that of h
-    (so that a thin, noisy front weighs little); φ the running mean where the flow is thicker than 2 grains,
-    its median elsewhere, capped below phi_max (the model needs φ <= φ_zm)."""
+
+def incoming_flow(tw, x_m, window, phi_max=None):
+    """(t, h, ū, φ) at the station of run tw nearest x_m, smoothed by a running mean over ``window`` (s),
+    conserving the grains: the model's ρ̄ h ū is the DEM's grain flux.
+
+    φ: the running mean where the flow is thicker than 2 grains, its median elsewhere, capped below phi_max
+    (the model needs φ <= φ_zm); h = ⟨a⟩/φ with a = φh the grain content (grain_content); ū = ⟨a ū⟩/⟨a⟩ (a
+    thin, noisy front weighs little)."""
     j = station_index(tw, x_m)
     ts = tw.timeseries()
     t = ts["t_s"]
+    a, u, phi = grain_content(ts, j)
     h = np.nan_to_num(ts[f"h{j}_m"], nan=0.0)
-    u = np.nan_to_num(ts[f"u{j}_m_s"], nan=0.0)
-    phi = ts[f"phi{j}"]
-    hs = running_mean(t, h, window)
-    q = running_mean(t, h * u, window)
-    us = np.where(hs > 1e-6, q / np.where(hs > 1e-6, hs, 1.0), 0.0)
+    a_s = running_mean(t, a, window)
+    q = running_mean(t, a * u, window)
+    us = np.where(a_s > 1e-9, q / np.where(a_s > 1e-9, a_s, 1.0), 0.0)
     us = np.maximum(us, 0.0)
-    thick = (h > 2e-3) & np.isfinite(phi)
+    thick = (h > 2e-3) & np.isfinite(phi) & (np.nan_to_num(phi) > 0)
     med = float(np.median(phi[thick])) if thick.any() else 0.55
     ph = running_mean(t, np.where(thick, phi, med), window)
     if phi_max is not None:
         ph = np.minimum(ph, 0.999 * phi_max)
-    return t, hs, us, ph
+    return t, a_s / ph, us, ph
 
 
 # =========================================================================================== dead zone
@@ -526,8 +539,8 @@ def sh_flow(tw, rheology, dx_d=2.0, order=2):
 
     g = dem_geometry(tw)
     ts = tw.timeseries()
-    h0 = np.nan_to_num(ts["h0_m"])
-    body = h0 > 0.5 * np.max(running_mean(ts["t_s"], h0, 0.05))
+    a0 = grain_content(ts, 0)[0]
+    body = a0 > 0.5 * np.max(running_mean(ts["t_s"], a0, 0.05))
     phi2d = 1.5 * float(np.nanmedian(ts["phi0"][body])) if body.any() else 0.8
     V = g["grain_area_m2"] / phi2d
     n = max(int(round(g["chute_m"] / (dx_d * g["d"]))), 10)
@@ -578,7 +591,10 @@ def sh_crosscheck(runs, rheology, closures, beta, rho_p=RHO_P):
         j = station_index(tw, x_wall)
         x = tw.results["stations"][j]["x_m"]
         t_sh, h_sh, u_sh = flow[x]
-        e, cur = body_errors(ts["t_s"], ts[f"h{j}_m"], ts[f"u{j}_m_s"], t_sh, h_sh, u_sh, _window(tw))
+        # the DEM's grains at the packing SH holds them at (sh_flow: the body's median φ): like for like
+        a_j, u_j, phi_j = grain_content(ts, j)
+        h_j = a_j / (info["phi2d"] / 1.5)
+        e, cur = body_errors(ts["t_s"], h_j, u_j, t_sh, h_sh, u_sh, _window(tw))
         row = {"run": tw.name, "theta_deg": tw.theta, "seed": tw.seed, "x_m": x}
         row.update(e)
         row.update({f"sh_{k}": v for k, v in info.items()})
@@ -586,7 +602,7 @@ def sh_crosscheck(runs, rheology, closures, beta, rho_p=RHO_P):
              "u_dem": cur[2], "t_sh": t_sh, "h_sh": h_sh, "u_sh": u_sh}
         if wr is not None:
             # the chain: SH incoming flow at the wall -> model, against the DEM wall force
-            phi_med = float(np.nanmedian(ts[f"phi{j}"][np.nan_to_num(ts[f"h{j}_m"]) > 2e-3]))
+            phi_med = info["phi2d"] / 1.5  # the packing of SH's volume
             phi = min(phi_med, 0.999 * closures.phi_zm)
             res = ob.transient_force(t_sh, h_sh, np.maximum(u_sh, 0), np.full_like(t_sh, phi), theta_deg=tw.theta,
                                      H=wr.H, rho_p=rho_p, closures=in_range(closures, tw.theta)[0], beta=beta)
