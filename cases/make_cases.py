@@ -26,7 +26,7 @@ set's floor alpha_sl0_min_deg (paper 4.1 (i), docs/model.md section 5); the resu
 The volume fraction of the flowing layer is phi = min(0.58, phi_zm of the closure set), rounded
 down to 4 decimals: the model needs phi <= phi_zm (eq 12, the dead zone at least as dense as the
 flow). dem2d's phi_zm (about 0.56, 3D-equivalent, the dead zone's interior in the DEM) is below the
-3D glass-bead value 0.58 (REFERENCE.md section 4) and above the DEM's flowing phi of 0.52-0.54, so
+3D glass-bead value 0.58 (REFERENCE.md section 4) and above the DEM's flowing phi of 0.44-0.53, so
 the lab cases take phi = phi_zm: the grains the closures were calibrated on.
 """
 

@@ -17,6 +17,21 @@ fp = [p for p in c['data']['flow_points'] if p['flowing']]
 hs = c['data']['hstop']
 th = np.array([p['theta_eff_deg'] for p in fp]); h = np.array([p['h_m'] for p in fp]); fr = np.array([p['Fr'] for p in fp])
 sh = np.array([q['h_m'] for q in hs]); st = np.array([q['theta_stop_deg'] for q in hs])
+def avalanche_bodies():
+    """(theta, h, Fr) of the DEM avalanche bodies at the wall station, seeds averaged (calib/crosscheck_sh.csv)."""
+    rows = {}
+    with open(Path(__file__).resolve().parent / 'crosscheck_sh.csv') as f:
+        keys = f.readline().strip().split(',')
+        for line in f:
+            r = dict(zip(keys, line.strip().split(',')))
+            rows.setdefault(float(r['theta_deg']), []).append((float(r['h_body_dem']), float(r['u_body_dem'])))
+    out = []
+    for t_, v in sorted(rows.items()):
+        hh = float(np.mean([a for a, _ in v])); uu = float(np.mean([b for _, b in v]))
+        out.append((t_, hh, uu / math.sqrt(9.81 * hh * math.cos(math.radians(t_)))))
+    return out
+
+
 def hstop(t, d1, d2, L):
     T=np.tan(np.radians(t)); return L*(math.tan(math.radians(d2))-T)/(T-math.tan(math.radians(d1)))
 def tstop(hh, d1, d2, L):
@@ -36,5 +51,6 @@ for gf in (False, True):
     pred=b*h/hstop(th,d1,d2,L)-G
     print('gamma free' if gf else 'gamma 0', 'd1 %.2f d2 %.2f beta %.3f L %.3f mm Gamma %.3f'%(d1,d2,b,L*1e3,G), 'rel rms Fr %.1f%%'%(100*np.sqrt(np.mean((pred/fr-1)**2))), 'stop rms %.2f deg'%np.sqrt(np.mean((tstop(sh,d1,d2,L)-st)**2)))
     # avalanche check: 18 deg h 4.6mm, 22 deg h 5.1 mm, 32 deg 5 mm
-    for t_,hh,frd in ((18,4.63e-3,0.43),(22,5.0e-3,1.09),(32,5.1e-3,2.9)):
-        print('   av', t_, 'Fr law %.2f'%(b*hh/hstop(t_,d1,d2,L)-G), 'DEM %.2f'%frd)
+    for t_, hh, frd in avalanche_bodies():
+        print('   avalanche body at the wall station, %g deg, h = %.2f mm:' % (t_, 1e3 * hh),
+              'Fr law %.2f' % (b*hh/hstop(t_,d1,d2,L)-G), 'DEM %.2f' % frd)

@@ -24,7 +24,9 @@ for tw in xc.of_kind(runs, 'avalanche'):
     flow, info = xc.sh_flow(tw, rh)
     x = tw.results['stations'][j]['x_m']
     t_sh, h_sh, u_sh = flow[x]
-    e, _ = xc.body_errors(ts['t_s'], ts[f'h{j}_m'], ts[f'u{j}_m_s'], t_sh, h_sh, u_sh)
+    a_j, u_j, _ = xc.grain_content(ts, j)
+    h_j = a_j / (info['phi2d'] / 1.5)  # the DEM's grains at SH's packing, as the cross-check compares them
+    e, _ = xc.body_errors(ts['t_s'], h_j, u_j, t_sh, h_sh, u_sh)
     # block release: the reservoir on the grid
     V = info['V_m2']; R = g['R_m']; d = g['d']
     n = int(round((g['chute_m'] + R) / (2 * d)))
@@ -35,6 +37,6 @@ for tw in xc.of_kind(runs, 'avalanche'):
         run = sh.simulate(grid, rel.h0, rel.u0, theta_deg=tw.theta, law=lw, t_end=g['duration_s'], order=2, cfl=0.9, k=1.0,
                           left='wall', right='outflow', probes=[x], probe_dt=g['sample_dt_s'])
         tb, hb, ub = run.probe(x)
-        eb, _ = xc.body_errors(ts['t_s'], ts[f'h{j}_m'], ts[f'u{j}_m_s'], tb, hb, ub)
+        eb, _ = xc.body_errors(ts['t_s'], h_j, u_j, tb, hb, ub)
         print(tw.name, lawname, 'gate: h %+.0f%% u %+.0f%% arr %.3f | block: h %+.0f%% u %+.0f%% arr %.3f (dem arr %.3f, h %.2f mm u %.3f)' % (
             100*e['h_rel_err'], 100*e['u_rel_err'], e['t_arrival_sh'], 100*eb['h_rel_err'], 100*eb['u_rel_err'], eb['t_arrival_sh'], e['t_arrival_dem'], 1e3*e['h_body_dem'], e['u_body_dem']))
