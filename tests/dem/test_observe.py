@@ -91,10 +91,11 @@ def test_dead_zone_on_a_slow_basal_layer():
     assert geo["b_m"] == pytest.approx(2 * D)  # the basal layer: the 2 lowest 1 d rows
     # the part of the triangle above b is (H - b)/H of it, 24 d long: where its top line meets b (L_line) and the
     # triangle of its area (L_eq); observed L_line = 23.6 d, L_eq = 23.5 d (the grid's 2 d columns, 1 d cells)
+    # (tolerances: twice the observed errors, 0.4-0.5 d and 0.2 deg)
     L_above = L * (H - 2 * D) / H
-    assert geo["L_line_m"] == pytest.approx(L_above, abs=2.5 * D)
-    assert geo["L_eq_m"] == pytest.approx(L_above, abs=2.5 * D)
-    assert geo["alpha_zm_deg"] == pytest.approx(math.degrees(math.atan(H / L)), abs=3.0)
+    assert geo["L_line_m"] == pytest.approx(L_above, abs=1.0 * D)
+    assert geo["L_eq_m"] == pytest.approx(L_above, abs=1.0 * D)
+    assert geo["alpha_zm_deg"] == pytest.approx(math.degrees(math.atan(H / L)), abs=0.5)
 
 
 def test_dead_zone_geometry_ignores_the_basal_layer():
