@@ -8,16 +8,18 @@ fitted on the DEM reference results (issue 6), written with their provenance.
 
 What is fitted, from which runs (the reduced DEM, cases/dem/, run by cases/reference/dem/make.py):
 
-* steady runs with a wall (periodic chute, H = h): α_sl0 = aθ + b (free-surface angle over the dead zone);
-  θ_min = θ − α_zm0 with α_zm0 = atan(H/L) (the dead-zone angle the model's L = H/tan α_zm uses; the line
-  fit of the dead zone's top is reported beside it); δh against α = (α_zm + α_sl)/2 compared with
-  1/(1 − κα), κ = (1 − e)/(π/2) (e = 0.5, the DEM's restitution), and the e that fits best;
+* steady runs with a wall (periodic chute, H = h; the 500 d chutes steady_long_* when present, the 200 d
+  ones then only cross-checked): α_sl0 = aθ + b (free-surface angle over the dead zone), its floor
+  alpha_sl0_min_deg and the fitted range theta_range_deg; θ_min = θ − α_zm0 with α_zm0 the line fit of the
+  dead zone's top above the slow basal layer (dem.observe.dead_zone_geometry; the triangle of its area is
+  reported beside it); δh against α = (α_zm + α_sl)/2 compared with 1/(1 − κα), κ = (1 − e)/(π/2) (e = 0.5,
+  the DEM's restitution), and the e that fits best; µ̄_zm (compared with tan θ_min) and φ_zm (the dead
+  zone's interior in the final states, make.py --packing-only) measured by the runs themselves;
 * steady runs without a wall: β = <u²>/<u>² of the velocity profiles; the flowing points (θ, h, Fr) of
   Pouliquen's law Fr = β_P h/h_stop(θ) — plus, if ``calib/hstop.csv`` is present, the arrest angles of
   layers of given depth, which alone separate β_P from L; without them β_P is held at 0.136 (Forterre &
   Pouliquen 2003) and only β_P/L is measured, which is all the Savage–Hutter friction µ(h, Fr) depends on;
-* ``calib/deadzone_extra.csv`` (continuations of the steady wall runs measuring the bed reaction under the
-  dead zone and its packing): µ̄_zm (compared with tan θ_min) and φ_zm;
+* ``calib/deadzone_extra.csv`` (if present and the runs lack their own): µ̄_zm and φ_zm;
 * avalanche runs onto the wall: the relaxation times of α_zm(t) = atan(H/L(t)) and α_sl(t) from π/2 at
   impact (the impact time is the model's: the no-wall twin's h at the wall station exceeds 0.05 H) to the
   steady closure values, in units of √(H/g); then c_µ(θ) of µ_fit = c_µ µ_zm(t) fitted on the tail.
