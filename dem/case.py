@@ -287,19 +287,15 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
                 n_ff_steady += 1
             if (k + 1) % win_steps == 0:
                 meas, top_w, fs_w, xc_w = dz_win.measure()
-                # the dead zone above the slow basal layer (observe.dead_zone_geometry): what the model's L is
-                gw = dead_zone_geometry(xc_w, top_w, fs_w, H_wall)
-                L_ab = gw["L_eq_m"] if math.isfinite(gw["L_eq_m"]) else 0.0
                 ffw = ff_win / max(n_ff_win, 1)
+                gw = _above_basal(s, ffw, xw, Lx, xc_w, top_w, fs_w, H_wall)
                 dz_rows.append({"t_s": s.t, "L_m": meas["L_m"], "alpha_zm_deg": math.degrees(meas["alpha_zm_rad"]),
                                 "alpha_sl_deg": math.degrees(meas["alpha_sl_rad"]), "h_wall_m": meas["h_wall_m"],
                                 "phi_zm": 2 / 3 * meas["phi2d_zm"],
                                 "mu_zm": basal_friction(s, ffw, xw, meas["L_m"], Lx),
                                 "FN_win_N_m": float(np.mean([r_["FN_N_m"] for r_ in rows[-win_steps:]])),
-                                "basal_layer_m": gw["b_m"], "L_eq_m": gw["L_eq_m"], "L_line_m": gw["L_line_m"],
-                                "alpha_zm_line_deg": gw["alpha_zm_deg"], "alpha_sl_line_deg": gw["alpha_sl_deg"],
-                                "alpha_sl_eq_deg": gw["alpha_sl_eq_deg"],
-                                "mu_zm_eq": basal_friction(s, ffw, xw, L_ab, Lx) if L_ab > 0 else math.nan})
+                                **{k: gw[k] for k in ("basal_layer_m", "L_eq_m", "L_line_m", "alpha_zm_line_deg",
+                                                      "alpha_sl_line_deg", "alpha_sl_eq_deg", "mu_zm_eq")}})
                 prof_rows.extend({"t_s": s.t, "x_rel_wall_m": a, "dead_zone_top_m": b, "free_surface_m": f}
                                  for a, b, f in zip(xc_w, top_w, fs_w))
                 dz_win.reset()
@@ -352,12 +348,7 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
                    alpha_sl_deg=math.degrees(meas["alpha_sl_rad"]), h_wall_m=meas["h_wall_m"],
                    theta_min_deg=c["theta_deg"] - math.degrees(meas["alpha_zm_rad"]),
                    alpha_zm_from_H_over_L_deg=math.degrees(math.atan2(H, meas["L_m"])) if meas["L_m"] > 0 else 90.0)
-        g_ = dead_zone_geometry(xc, top, fs, H)
-        L_ab = g_["L_eq_m"] if math.isfinite(g_["L_eq_m"]) else 0.0
-        res.update(basal_layer_m=g_["b_m"], L_eq_m=g_["L_eq_m"], L_line_m=g_["L_line_m"],
-                   alpha_zm_line_deg=g_["alpha_zm_deg"], alpha_zm_eq_deg=g_["alpha_zm_eq_deg"],
-                   alpha_sl_line_deg=g_["alpha_sl_deg"], alpha_sl_eq_deg=g_["alpha_sl_eq_deg"],
-                   mu_zm_eq=basal_friction(s, ff_steady / max(n_ff_steady, 1), xw, L_ab, Lx) if L_ab > 0 else math.nan)
+        res.update(_above_basal(s, ff_steady / max(n_ff_steady, 1), xw, Lx, xc, top, fs, H))
         _write_csv(out_dir / "deadzone_steady.csv",
                    [{"x_rel_wall_m": a, "dead_zone_top_m": b, "free_surface_m": f} for a, b, f in zip(xc, top, fs)])
     st_res = []
@@ -411,6 +402,17 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
         if want_gif and frames:
             animate(frames, out_dir / "animation.gif", s, y_bed=y_bed, title=c["name"])
     return summary
+
+
+def _above_basal(s, frozen_force, xw, Lx, x_rel, top, fs, H):
+    """The dead zone above the slow basal layer (observe.dead_zone_geometry: what the model's L is) under the
+    output names, with the bed friction under [x_w − L_eq, x_w] (mu_zm_eq)."""
+    g = dead_zone_geometry(x_rel, top, fs, H)
+    L_eq = g["L_eq_m"] if math.isfinite(g["L_eq_m"]) else 0.0
+    return {"basal_layer_m": g["b_m"], "L_eq_m": g["L_eq_m"], "L_line_m": g["L_line_m"],
+            "alpha_zm_line_deg": g["alpha_zm_deg"], "alpha_zm_eq_deg": g["alpha_zm_eq_deg"],
+            "alpha_sl_line_deg": g["alpha_sl_deg"], "alpha_sl_eq_deg": g["alpha_sl_eq_deg"],
+            "mu_zm_eq": basal_friction(s, frozen_force, xw, L_eq, Lx) if L_eq > 0 else math.nan}
 
 
 def _reinject(s: System, idx, rng, y_bed):

@@ -150,9 +150,8 @@ def add_packing(summary, ref_dir: Path, raw_dir: Path) -> bool:
     st = load_state(stp)
     d = summary["params"]["d_mean_m"]
     mob = st["kind"] == MOBILE
-    Lx = summary.get("Lx_m") or _period(summary)
     phi2, n = dead_zone_packing(st["x"][mob], st["y"][mob] - summary["y_bed_m"], 0.5 * st["d"][mob], res["wall_x_m"],
-                                Lx, dz["x_rel_wall_m"], dz["dead_zone_top_m"], g["b_m"], g["L_line_m"], d)
+                                _period(summary), dz["x_rel_wall_m"], dz["dead_zone_top_m"], g["b_m"], g["L_line_m"], d)
     res["phi_zm_interior"] = 2.0 / 3.0 * phi2 if n else None
     res["phi_zm_interior_n_grains"] = n
     res["phi_zm_interior_method"] = ("final state, grains centred 1 d inside the dead zone above the basal layer "
