@@ -51,3 +51,26 @@ def test_snapshot_of_an_emptied_domain(tmp_path):
     s.remove(s.kind == 0)
     snapshot(s, tmp_path / "empty.png")
     assert (tmp_path / "empty.png").stat().st_size > 0
+
+
+def test_reinjection_lands_on_the_settled_pile_not_on_falling_grains():
+    # the recirculating mode re-injects leaving grains 1.5 d above the reservoir's fill level; grains injected a
+    # moment ago and still in the air must not lift the next ones (the highest-grain rule stacked each batch
+    # 1.5 d above the last: the 900 d run failed at t = 1.92 s, grains dropped from ever higher)
+    from dem.build import reservoir_chute
+    from dem.case import _reinject
+    from dem.system import MOBILE
+
+    s = reservoir_chute(1, 30.0, 25.0, 20.0, 12.0, gate_aperture_d=6.0)
+    d0 = s.params.d_mean_m
+    y_bed = float(np.max(s.y[s.kind != MOBILE]))
+    mob = np.nonzero(s.kind == MOBILE)[0]
+    top = float(np.max(s.y[mob] + s.r[mob]))  # the (unsettled, looser than PHI_2D_FILL) lattice's top
+    rng = np.random.default_rng(0)
+    for k in range(40):  # 40 batches of one grain each, no time step in between (all still airborne)
+        _reinject(s, mob[k:k + 1], rng, y_bed)
+    y_new = s.y[mob[:40]]
+    # 40 grains over 13 columns and 5 d windows: each window gains ≤ ~12 grains, ≤ 2 d of level; the old rule
+    # put the 40th grain 60 d above the pile
+    assert y_new.max() < top + (1.5 + 2.0) * d0, (y_new.max() - top) / d0
+    assert y_new.min() > y_bed + 5 * d0  # on the pile, not in it

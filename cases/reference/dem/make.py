@@ -57,7 +57,7 @@ def _groups():
             "regime_wall": [f"regime_p{t}_H{H}" for H in WALL_REGIME_D for t in THETAS_REGIME],
             "regime_thick": ["regime_thick32_H20"],
             "regime_avalanche": [f"regime_av{t}_H{k}x" for k in AV_REGIME_K for t in THETAS_AV_REGIME],
-            "paper_avalanche": ["paper_avalanche_32", "paper_avalanche_32_wall"],
+            "paper_avalanche": [f"paper_avalanche_{t}{w}" for t in THETAS_AV for w in ("", "_wall")],
             "paper_steady": ["paper_steady_32_wall"]}
 
 
@@ -176,8 +176,8 @@ def _cell_csv(v):
 def _twin_dir(name, seed):
     if name.startswith("regime_av"):
         return HERE / f"avalanche_{name[len('regime_av'):].split('_H')[0]}_s{seed}"
-    if name == "paper_avalanche_32_wall":
-        return REGIME_DIR / f"paper_avalanche_32_s{seed}"
+    if name.startswith("paper_avalanche_") and name.endswith("_wall"):
+        return REGIME_DIR / f"{name[:-5]}_s{seed}"
     return None
 
 
@@ -221,13 +221,9 @@ def run_one(name, seed, log, redo=False):
         src = f"cases/dem/{name}.toml"
     case["case"]["seed"] = seed
     note = {}
-    if name.startswith("regime_av") or name == "paper_avalanche_32_wall":
-        if name.startswith("regime_av"):
-            th, k = name[len("regime_av"):].split("_H")
-            k = float(k.rstrip("x"))
-            twin = HERE / f"avalanche_{th}_s{seed}"
-        else:
-            k, twin = 1.0, REGIME_DIR / f"paper_avalanche_32_s{seed}"
+    if name.startswith("regime_av") or (name.startswith("paper_avalanche_") and name.endswith("_wall")):
+        k = float(name.split("_H")[1].rstrip("x")) if name.startswith("regime_av") else 1.0
+        twin = _twin_dir(name, seed)
         if not (twin / "timeseries.csv").exists():
             log(f"skip {name} s{seed}: its no-wall twin {twin.name} is missing")
             return
