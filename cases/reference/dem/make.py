@@ -208,7 +208,7 @@ def _finite(o):
     return o
 
 
-def run_one(name, seed, log, redo=False):
+def run_one(name, seed, log, redo=False, retabulate=True):
     dest = _dest(name, seed)
     if (dest / "summary.json").exists() and not redo:
         log(f"skip {dest.name} (present)")
@@ -272,8 +272,48 @@ def run_one(name, seed, log, redo=False):
         shutil.rmtree(dest)
     tmp.rename(dest)
     log(f"done {dest.name}: {time.time() - t0:.0f} s, {summary['particle_steps_per_s'] / 1e6:.1f} M ps/s")
-    tabulate()
-    tabulate_regimes()
+    if retabulate:
+        tabulate()
+        tabulate_regimes()
+
+
+def _log(msg):
+    line = f"{time.strftime('%H:%M:%S')} {msg}"
+    print(line, flush=True)
+    logf = ROOT / "out" / "dem_ref" / "log.txt"
+    logf.parent.mkdir(parents=True, exist_ok=True)
+    with open(logf, "a") as f:
+        f.write(line + "\n")
+
+
+def chains(runs):
+    """The (name, seed) runs grouped into chains that one worker runs in order: a wall run whose no-wall twin
+    (_twin_dir) is also requested goes after it, in the twin's chain; the chains are independent."""
+    out, where = [], {}
+    for name, seed in runs:
+        twin = _twin_dir(name, seed)
+        key = (twin.name[:-len(f"_s{seed}")], seed) if twin is not None else None
+        if key in where:
+            out[where[key]].append((name, seed))
+            where[(name, seed)] = where[key]
+        else:
+            where[(name, seed)] = len(out)
+            out.append([(name, seed)])
+    return out
+
+
+def run_chain(member, spec, redo=False):
+    """One task of wallforce.sweep.execute: run the chain's runs in order (never raises; a failed run is
+    logged and ends its chain, since what follows in it needs it). Returns the member's row."""
+    done = []
+    for name, seed in spec["runs"]:
+        try:
+            run_one(name, seed, _log, redo=redo, retabulate=False)
+            done.append(f"{name}_s{seed}")
+        except Exception as e:  # noqa: BLE001 - one failed run must not stop the batch
+            _log(f"FAILED {name} s{seed}: {type(e).__name__}: {e}")
+            return {"member": member, "runs": " ".join(done), "status": "failed", "error": f"{name} s{seed}: {e}"}
+    return {"member": member, "runs": " ".join(done), "status": "ok", "error": ""}
 
 
 def add_packing(summary, ref_dir: Path, raw_dir: Path) -> bool:
@@ -537,6 +577,10 @@ def main(argv=None):
     ap.add_argument("--runs", nargs="+", default=None,
                     help="run these cases (names of any group) in this order instead of --groups")
     ap.add_argument("--hstop-seeds", type=int, nargs="+", default=[1], help="seeds of the h_stop probes")
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="simulations at once, one per core (local processes, wallforce.sweep.execute); a wall run "
+                         "and its no-wall twin go to the same worker, twin first")
+    ap.add_argument("--scheduler", default=None, help="a dask.distributed scheduler (tcp://HOST:PORT) instead")
     ap.add_argument("--redo", action="store_true", help="rerun runs already present (replaced when each finishes)")
     ap.add_argument("--tabulate-only", action="store_true")
     ap.add_argument("--packing-only", action="store_true",
@@ -548,6 +592,8 @@ def main(argv=None):
     ap.add_argument("--markdown", action="store_true", help="print the key numbers as markdown tables")
     ap.add_argument("--docs", action="store_true", help="write those tables into docs/dem.md (between its markers)")
     a = ap.parse_args(argv)
+    if a.jobs < 1:
+        ap.error(f"--jobs: must be >= 1 (got {a.jobs})")
     if a.rebore:
         rebore()
         return
@@ -574,15 +620,6 @@ def main(argv=None):
                 text = text[:i] + "\n" + markdown_regimes() + "\n\n" + markdown_backwater() + "\n" + text[j:]
             p.write_text(text)
         return
-    logf = ROOT / "out" / "dem_ref" / "log.txt"
-    logf.parent.mkdir(parents=True, exist_ok=True)
-
-    def log(msg):
-        line = f"{time.strftime('%H:%M:%S')} {msg}"
-        print(line, flush=True)
-        with open(logf, "a") as f:
-            f.write(line + "\n")
-
     g = _groups()
     if a.runs:
         known = {n for names in g.values() for n in names}
@@ -591,15 +628,25 @@ def main(argv=None):
             ap.error(f"--runs: unknown case(s) {', '.join(bad)} (see the groups of make.py)")
         g = {"runs": a.runs}
         a.groups = ["runs"]
-    for seed in a.seeds:
-        for grp in a.groups:
-            if grp == "hstop" and seed not in a.hstop_seeds:
-                continue
-            for name in g[grp]:
-                try:
-                    run_one(name, seed, log, redo=a.redo)
-                except Exception as e:  # keep going: one failed run must not stop the batch
-                    log(f"FAILED {name} s{seed}: {type(e).__name__}: {e}")
+    runs = [(name, seed) for seed in a.seeds for grp in a.groups
+            if not (grp == "hstop" and seed not in a.hstop_seeds) for name in g[grp]]
+    if a.jobs == 1 and not a.scheduler:
+        for name, seed in runs:  # in order, in this process
+            try:
+                run_one(name, seed, _log, redo=a.redo)
+            except Exception as e:  # keep going: one failed run must not stop the batch
+                _log(f"FAILED {name} s{seed}: {type(e).__name__}: {e}")
+        return
+    # one simulation per core (or per dask worker): the machinery of `wallforce sweep`
+    from wallforce.sweep import execute
+
+    tasks = [(i, {"runs": c}, a.redo) for i, c in enumerate(chains(runs))]
+    rows = execute(tasks, workers=a.jobs, scheduler=a.scheduler, fn=run_chain, desc="dem runs")
+    tabulate()
+    tabulate_regimes()
+    for r in rows:
+        if r["status"] != "ok":
+            _log(f"chain {r['member']} stopped: {r['error']}")
 
 
 if __name__ == "__main__":
