@@ -45,6 +45,7 @@ THETAS_REGIME = (20, 26, 32)
 WALL_REGIME_D = (4, 10)  # H = 4 d (H/h ≈ 0.4, overflow) and 10 d (H ≈ h) on the 500 d chutes
 THETAS_AV_REGIME = (18, 22, 32)  # the slopes of avalanche_<θ>(_wall): H = 2, 4 h_max of the same twins
 AV_REGIME_K = (2, 4)
+THETAS_PAPER_STEADY = (32, 28, 26, 24)  # 900 d, reservoir-fed; 20-22° would need ~6 s only to fill the chute
 
 
 def _groups():
@@ -58,7 +59,7 @@ def _groups():
             "regime_thick": ["regime_thick32_H20"],
             "regime_avalanche": [f"regime_av{t}_H{k}x" for k in AV_REGIME_K for t in THETAS_AV_REGIME],
             "paper_avalanche": [f"paper_avalanche_{t}{w}" for t in THETAS_AV for w in ("", "_wall")],
-            "paper_steady": ["paper_steady_32_wall"]}
+            "paper_steady": [f"paper_steady_{t}_wall" for t in THETAS_PAPER_STEADY]}
 
 
 def _dest(name, seed):
