@@ -260,6 +260,42 @@ def _rebuild(px, py, r, kind, Lx, skin, seg, seg_active, start, nj, hist, sstart
 
 
 @njit(cache=True)
+def _pair_table(start, nj, shift, r, inv_m, kind, wgroup, Lx, kn, ce):
+    """Flat per-pair constants of the half list, computed once per rebuild with the expressions the
+    contact loop used to evaluate per step (the same operations on the same operands: the same bits).
+
+    pi, pj: the pair's grains; sLx = shift·Lx; rs = r_i + r_j, rs2 = rs·rs; eta = c_e sqrt(k_n m*);
+    fz: 0 no frozen grain, 1 j frozen, 2 j frozen in group 1, 3 i frozen, 4 i frozen in group 1
+    (j is tested first, as the per-step branch did)."""
+    n = start.shape[0] - 1
+    npair = start[n]
+    pi = np.empty(npair, np.int32)
+    pj = np.empty(npair, np.int32)
+    sLx = np.empty(npair)
+    rs = np.empty(npair)
+    rs2 = np.empty(npair)
+    eta = np.empty(npair)
+    fz = np.zeros(npair, np.int8)
+    for i in range(n):
+        for k in range(start[i], start[i + 1]):
+            j = nj[k]
+            pi[k] = i
+            pj[k] = j
+            sLx[k] = shift[k] * Lx
+            s = r[i] + r[j]
+            rs[k] = s
+            rs2[k] = s * s
+            # m* = 1/(1/m_i + 1/m_j); inv_m = 0 for frozen grains (infinite mass)
+            den = inv_m[i] + inv_m[j]
+            eta[k] = ce * math.sqrt(kn / den) if den > 0.0 else 0.0
+            if kind[j] == FROZEN:
+                fz[k] = 2 if wgroup[j] == 1 else 1
+            elif kind[i] == FROZEN:
+                fz[k] = 4 if wgroup[i] == 1 else 3
+    return pi, pj, sLx, rs, rs2, eta, fz
+
+
+@njit(cache=True)
 def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, wgroup,
             seg, seg_active, seg_mu,
             start, nj, shift, hist, sstart, sl, shist,
@@ -275,13 +311,23 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
     info[0]: status, info[1]: rebuilds, info[2]: max overlap seen, info[3]: steps done,
     info[4]: contacts (last step).
     Returns the (possibly rebuilt) lists.
+
+    The grain-grain contacts are done in two passes over the flat pair table (_pair_table): the
+    distance test of every pair (no branch: the pairs in contact are gathered in list order), then the
+    contact law on the gathered pairs, in the same order as one pass over the list, so every force
+    is summed in the same order with the same operations as before (bit for bit).
     """
     n = px.shape[0]
-    ns = seg.shape[0]
     half_skin2 = 0.25 * skin * skin
     skin2 = skin * skin
     need = False
     maxov = info[2]
+    pi, pj, sLx, rs, rs2, eta_p, fz = _pair_table(start, nj, shift, r, inv_m, kind, wgroup, Lx, kn, ce)
+    npair = pi.shape[0]
+    cont = np.empty(npair, np.int64)
+    cdx = np.empty(npair)
+    cdy = np.empty(npair)
+    cd2 = np.empty(npair)
     for step in range(nsteps):
         if need or (rebuild_every > 0 and step % rebuild_every == 0):
             start, nj, shift, hist, sstart, sl, shist, st = _rebuild(
@@ -293,118 +339,136 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
                 return start, nj, shift, hist, sstart, sl, shist
             info[1] += 1
             need = False
+            pi, pj, sLx, rs, rs2, eta_p, fz = _pair_table(start, nj, shift, r, inv_m, kind, wgroup, Lx, kn, ce)
+            npair = pi.shape[0]
+            if cont.shape[0] < npair:
+                cont = np.empty(npair, np.int64)
+                cdx = np.empty(npair)
+                cdy = np.empty(npair)
+                cd2 = np.empty(npair)
         for i in range(n):
             fx[i] = m[i] * gx
             fy[i] = m[i] * gy
             tq[i] = 0.0
-        ncont = 0
-        # grain-grain contacts
-        for i in range(n):
-            pxi = px[i]
-            pyi = py[i]
+        # grain-grain contacts, pass 1: which pairs touch (a pair out of contact has no history)
+        nc = 0
+        for k in range(npair):
+            i = pi[k]
+            j = pj[k]
+            dx = px[i] - px[j] + sLx[k]
+            dy = py[i] - py[j]
+            d2 = dx * dx + dy * dy
+            cont[nc] = k
+            cdx[nc] = dx
+            cdy[nc] = dy
+            cd2[nc] = d2
+            inc = not (d2 >= rs2[k])
+            hk = hist[k]
+            hist[k] = hk if (inc or hk == 0.0) else 0.0
+            nc += inc
+        ncont = nc
+        # pass 2: the contact law, in list order
+        for c in range(nc):
+            k = cont[c]
+            i = pi[k]
+            j = pj[k]
+            dx = cdx[c]
+            dy = cdy[c]
+            d2 = cd2[c]
             ri = r[i]
-            for k in range(start[i], start[i + 1]):
-                j = nj[k]
-                dx = pxi - px[j] + shift[k] * Lx
-                dy = pyi - py[j]
-                rs = ri + r[j]
-                d2 = dx * dx + dy * dy
-                if d2 >= rs * rs:
-                    if hist[k] != 0.0:
-                        hist[k] = 0.0
-                    continue
-                ncont += 1
-                dist = math.sqrt(d2)
-                inv = 1.0 / dist
-                nx = dx * inv
-                ny = dy * inv
-                delta = rs - dist
-                if delta > maxov:
-                    maxov = delta
-                # m* = 1/(1/m_i + 1/m_j); inv_m = 0 for frozen grains (infinite mass)
-                eta = ce * math.sqrt(kn / (inv_m[i] + inv_m[j]))
-                rvx = vx[i] - vx[j]
-                rvy = vy[i] - vy[j]
-                vn = rvx * nx + rvy * ny
-                vt = -rvx * ny + rvy * nx - (w[i] * ri + w[j] * r[j])
-                fn = kn * delta - eta * vn
-                if clip and fn < 0.0:
-                    fn = 0.0
-                xi = hist[k] + vt * dt
-                ft = -kt * xi
-                fmax = mu * kn * delta
-                if abs(ft) > fmax:
-                    ft = math.copysign(fmax, ft)
-                    xi = -ft / kt
-                hist[k] = xi
-                Fx = fn * nx - ft * ny
-                Fy = fn * ny + ft * nx
-                fx[i] += Fx
-                fy[i] += Fy
-                fx[j] -= Fx
-                fy[j] -= Fy
-                tq[i] -= ri * ft
-                tq[j] -= r[j] * ft
-                if kind[j] == FROZEN:  # the force on j is -F
+            dist = math.sqrt(d2)
+            inv = 1.0 / dist
+            nx = dx * inv
+            ny = dy * inv
+            delta = rs[k] - dist
+            if delta > maxov:
+                maxov = delta
+            eta = eta_p[k]
+            rvx = vx[i] - vx[j]
+            rvy = vy[i] - vy[j]
+            vn = rvx * nx + rvy * ny
+            vt = -rvx * ny + rvy * nx - (w[i] * ri + w[j] * r[j])
+            fn = kn * delta - eta * vn
+            if clip and fn < 0.0:
+                fn = 0.0
+            xi = hist[k] + vt * dt
+            ft = -kt * xi
+            fmax = mu * kn * delta
+            if abs(ft) > fmax:
+                ft = math.copysign(fmax, ft)
+                xi = -ft / kt
+            hist[k] = xi
+            Fx = fn * nx - ft * ny
+            Fy = fn * ny + ft * nx
+            fx[i] += Fx
+            fy[i] += Fy
+            fx[j] -= Fx
+            fy[j] -= Fy
+            tq[i] -= ri * ft
+            tq[j] -= r[j] * ft
+            f = fz[k]
+            if f != 0:
+                if f <= 2:  # j frozen: the force on j is -F
                     frozen_force[j, 0] -= Fx
                     frozen_force[j, 1] -= Fy
-                    if wgroup[j] == 1:
+                    if f == 2:
                         group_force[0] -= Fx
                         group_force[1] -= Fy
-                elif kind[i] == FROZEN:
+                else:
                     frozen_force[i, 0] += Fx
                     frozen_force[i, 1] += Fy
-                    if wgroup[i] == 1:
+                    if f == 4:
                         group_force[0] += Fx
                         group_force[1] += Fy
         # grain-segment contacts
-        for i in range(n):
-            for k in range(sstart[i], sstart[i + 1]):
-                s = sl[k]
-                x1 = seg[s, 0]
-                y1 = seg[s, 1]
-                ex = seg[s, 2] - x1
-                ey = seg[s, 3] - y1
-                u = ((px[i] - x1) * ex + (py[i] - y1) * ey) / (ex * ex + ey * ey)
-                if u < 0.0:
-                    u = 0.0
-                elif u > 1.0:
-                    u = 1.0
-                dx = px[i] - (x1 + u * ex)
-                dy = py[i] - (y1 + u * ey)
-                d2 = dx * dx + dy * dy
-                ri = r[i]
-                if d2 >= ri * ri or not seg_active[s]:
-                    if shist[k] != 0.0:
-                        shist[k] = 0.0
-                    continue
-                ncont += 1
-                dist = math.sqrt(d2)
-                nx = dx / dist
-                ny = dy / dist
-                delta = ri - dist
-                if delta > maxov:
-                    maxov = delta
-                eta = ce * math.sqrt(m[i] * kn)
-                vn = vx[i] * nx + vy[i] * ny
-                vt = -vx[i] * ny + vy[i] * nx - w[i] * ri
-                fn = kn * delta - eta * vn
-                if clip and fn < 0.0:
-                    fn = 0.0
-                xi = shist[k] + vt * dt
-                ft = -kt * xi
-                fmax = seg_mu[s] * kn * delta
-                if abs(ft) > fmax:
-                    ft = math.copysign(fmax, ft)
-                    xi = -ft / kt if kt > 0.0 else 0.0
-                shist[k] = xi
-                Fx = fn * nx - ft * ny
-                Fy = fn * ny + ft * nx
-                fx[i] += Fx
-                fy[i] += Fy
-                tq[i] -= ri * ft
-                seg_force[s, 0] -= Fx
-                seg_force[s, 1] -= Fy
+        if sstart[n] > 0:
+            for i in range(n):
+                for k in range(sstart[i], sstart[i + 1]):
+                    s = sl[k]
+                    x1 = seg[s, 0]
+                    y1 = seg[s, 1]
+                    ex = seg[s, 2] - x1
+                    ey = seg[s, 3] - y1
+                    u = ((px[i] - x1) * ex + (py[i] - y1) * ey) / (ex * ex + ey * ey)
+                    if u < 0.0:
+                        u = 0.0
+                    elif u > 1.0:
+                        u = 1.0
+                    dx = px[i] - (x1 + u * ex)
+                    dy = py[i] - (y1 + u * ey)
+                    d2 = dx * dx + dy * dy
+                    ri = r[i]
+                    if d2 >= ri * ri or not seg_active[s]:
+                        if shist[k] != 0.0:
+                            shist[k] = 0.0
+                        continue
+                    ncont += 1
+                    dist = math.sqrt(d2)
+                    nx = dx / dist
+                    ny = dy / dist
+                    delta = ri - dist
+                    if delta > maxov:
+                        maxov = delta
+                    eta = ce * math.sqrt(m[i] * kn)
+                    vn = vx[i] * nx + vy[i] * ny
+                    vt = -vx[i] * ny + vy[i] * nx - w[i] * ri
+                    fn = kn * delta - eta * vn
+                    if clip and fn < 0.0:
+                        fn = 0.0
+                    xi = shist[k] + vt * dt
+                    ft = -kt * xi
+                    fmax = seg_mu[s] * kn * delta
+                    if abs(ft) > fmax:
+                        ft = math.copysign(fmax, ft)
+                        xi = -ft / kt if kt > 0.0 else 0.0
+                    shist[k] = xi
+                    Fx = fn * nx - ft * ny
+                    Fy = fn * ny + ft * nx
+                    fx[i] += Fx
+                    fy[i] += Fy
+                    tq[i] -= ri * ft
+                    seg_force[s, 0] -= Fx
+                    seg_force[s, 1] -= Fy
         if maxov > max_overlap:
             info[0] = ERR_OVERLAP
             info[2] = maxov

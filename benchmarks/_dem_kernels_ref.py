@@ -1,0 +1,449 @@
+"""FROZEN REFERENCE COPY of dem/_kernels.py at commit 878bb9f (before issue 12 item 5), for
+benchmarks/bench_dem_ab.py: the trajectories it gives are those of the committed reference runs. Do not edit.
+
+Numba kernels of the 2D soft-sphere DEM: neighbour lists and the time integrator.
+
+Conventions (slope frame): x down the slope, y normal to the base; a grain i has centre
+(px, py), velocity (vx, vy), spin w (rad/s, counter-clockwise positive), radius r, mass m,
+moment of inertia I = 2/5 m r^2 (a sphere moving in the plane).
+
+Contact law (paper §3.1, REFERENCE §4), pair (i, j), n = (x_i - x_j)/|x_i - x_j|, t = n
+rotated by +90°, overlap δ = r_i + r_j - |x_i - x_j| > 0:
+
+    F_n = k_n δ - η v_n              (v_n = v_rel · n, η = c_e sqrt(m* k_n) per pair)
+    ξ  += v_t dt, F_t = -k_t ξ, |F_t| <= µ k_n δ (ξ rescaled to the cap when sliding)
+
+The Coulomb cap uses the elastic part k_n δ of the normal force, as PFC (the paper's code) does, not the
+total F_n with its dashpot (LAMMPS gran/hooke): the dashpot's impulse over a contact vanishes, so the
+cap's impulse is the whole normal impulse m*(1 + e) v_n and a sliding impact follows the rigid-body
+Coulomb result exactly (Chung & Ooi 2011 test 6); with µ|F_n| the tensile end of the contact adds
+friction (measured +6.5 % tangential impulse at e = 0.5).
+    v_rel = v_i - v_j - (w_i r_i + w_j r_j) t   (velocity of i's contact point relative to j's)
+
+The force on i is F_n n + F_t t, on j its opposite; both torques are -r F_t. A grain against a
+segment (wall, gate, flat base) uses the same law with m* = m_i and the segment at rest.
+Frozen grains are of infinite mass in the dashpot (m* = m of the mobile grain), like a wall.
+
+Integrator: symplectic Euler, v += F/m dt, x += v dt (what REFERENCE §4's restitution table
+was measured with).
+
+Kinds: 0 mobile, 1 frozen (fixed, takes part in contacts), 2 removed (ignored).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+MOBILE = 0
+FROZEN = 1
+REMOVED = 2
+
+# status codes of advance()
+OK = 0
+ERR_OVERLAP = 1
+ERR_DISPLACEMENT = 2
+ERR_GRID = 3
+
+
+@njit(cache=True)
+def build_pairs(px, py, r, kind, Lx, skin, old_start, old_j, old_hist):
+    """Half Verlet list (j > i) of grain pairs closer than r_i + r_j + skin, by cell lists.
+
+    Positions are wrapped into [0, Lx) first when Lx > 0 (periodic in x). Frozen-frozen and
+    removed grains are skipped. Tangential histories of pairs present in the old list are
+    copied over (keyed by the pair (i, j)), so a rebuild never loses a contact's history.
+    Returns (start, nj, shift, hist, status).
+    """
+    n = px.shape[0]
+    if Lx > 0.0:
+        for i in range(n):
+            if kind[i] != REMOVED:
+                px[i] = px[i] - math.floor(px[i] / Lx) * Lx
+    rmax = 0.0
+    xmin = 1e300
+    xmax = -1e300
+    ymin = 1e300
+    ymax = -1e300
+    nact = 0
+    for i in range(n):
+        if kind[i] == REMOVED:
+            continue
+        nact += 1
+        if r[i] > rmax:
+            rmax = r[i]
+        if px[i] < xmin:
+            xmin = px[i]
+        if px[i] > xmax:
+            xmax = px[i]
+        if py[i] < ymin:
+            ymin = py[i]
+        if py[i] > ymax:
+            ymax = py[i]
+    start = np.zeros(n + 1, dtype=np.int64)
+    if nact == 0:
+        return start, np.zeros(0, np.int64), np.zeros(0, np.int8), np.zeros(0), OK
+    cs = 2.0 * rmax + skin
+    if Lx > 0.0:
+        xmin = 0.0
+        ncx = int(Lx / cs)
+        if ncx < 3:
+            return start, np.zeros(0, np.int64), np.zeros(0, np.int8), np.zeros(0), ERR_GRID
+        csx = Lx / ncx
+    else:
+        ncx = int((xmax - xmin) / cs) + 1
+        csx = cs
+    ncy = int((ymax - ymin) / cs) + 1
+    if ncx * ncy > 50 * n + 1000:
+        # a grain flew far away: the grid would be huge (an instability)
+        return start, np.zeros(0, np.int64), np.zeros(0, np.int8), np.zeros(0), ERR_GRID
+    ncell = ncx * ncy
+    cell_of = np.empty(n, dtype=np.int64)
+    ccount = np.zeros(ncell + 1, dtype=np.int64)
+    for i in range(n):
+        if kind[i] == REMOVED:
+            cell_of[i] = -1
+            continue
+        cx = int((px[i] - xmin) / csx)
+        if cx >= ncx:
+            cx = ncx - 1
+        cy = int((py[i] - ymin) / cs)
+        if cy >= ncy:
+            cy = ncy - 1
+        c = cy * ncx + cx
+        cell_of[i] = c
+        ccount[c + 1] += 1
+    for c in range(ncell):
+        ccount[c + 1] += ccount[c]
+    cfill = ccount[:-1].copy()
+    cells = np.empty(max(nact, 1), dtype=np.int64)
+    for i in range(n):
+        c = cell_of[i]
+        if c >= 0:
+            cells[cfill[c]] = i
+            cfill[c] += 1
+    # two passes: count, then fill
+    counts = np.zeros(n, dtype=np.int64)
+    for p in range(2):
+        if p == 1:
+            for i in range(n):
+                start[i + 1] = start[i] + counts[i]
+            m = start[n]
+            nj = np.empty(m, dtype=np.int64)
+            shift = np.empty(m, dtype=np.int8)
+            fill = start[:-1].copy()
+        for i in range(n):
+            c = cell_of[i]
+            if c < 0:
+                continue
+            cx = c % ncx
+            cy = c // ncx
+            for ddy in range(-1, 2):
+                yy = cy + ddy
+                if yy < 0 or yy >= ncy:
+                    continue
+                for ddx in range(-1, 2):
+                    xx = cx + ddx
+                    sh = 0
+                    if Lx > 0.0:
+                        if xx < 0:
+                            xx += ncx
+                            sh = -1
+                        elif xx >= ncx:
+                            xx -= ncx
+                            sh = 1
+                    elif xx < 0 or xx >= ncx:
+                        continue
+                    cc = yy * ncx + xx
+                    for q in range(ccount[cc], ccount[cc + 1]):
+                        j = cells[q]
+                        if j <= i:
+                            continue
+                        if kind[i] == FROZEN and kind[j] == FROZEN:
+                            continue
+                        dx = px[i] - px[j] - sh * Lx
+                        dy = py[i] - py[j]
+                        rc = r[i] + r[j] + skin
+                        if dx * dx + dy * dy < rc * rc:
+                            if p == 0:
+                                counts[i] += 1
+                            else:
+                                k = fill[i]
+                                nj[k] = j
+                                shift[k] = -sh  # so that dx = px[i] - px[j] + shift*Lx
+                                fill[i] += 1
+    hist = np.zeros(start[n])
+    nold = old_start.shape[0] - 1
+    if nold == n:
+        for i in range(n):
+            a0 = old_start[i]
+            a1 = old_start[i + 1]
+            if a0 == a1:
+                continue
+            for k in range(start[i], start[i + 1]):
+                j = nj[k]
+                for q in range(a0, a1):
+                    if old_j[q] == j:
+                        hist[k] = old_hist[q]
+                        break
+    return start, nj, shift, hist, OK
+
+
+@njit(cache=True)
+def build_seg_pairs(px, py, r, kind, seg, seg_active, skin, old_start, old_s, old_hist):
+    """Per-grain list of segments closer than r + skin; histories carried over by (i, s)."""
+    n = px.shape[0]
+    ns = seg.shape[0]
+    start = np.zeros(n + 1, dtype=np.int64)
+    counts = np.zeros(n, dtype=np.int64)
+    for p in range(2):
+        if p == 1:
+            for i in range(n):
+                start[i + 1] = start[i] + counts[i]
+            sl = np.empty(start[n], dtype=np.int64)
+            fill = start[:-1].copy()
+        for i in range(n):
+            if kind[i] != MOBILE:
+                continue
+            for s in range(ns):
+                if not seg_active[s]:
+                    continue
+                dist = _seg_dist(px[i], py[i], seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3])
+                if dist < r[i] + skin:
+                    if p == 0:
+                        counts[i] += 1
+                    else:
+                        sl[fill[i]] = s
+                        fill[i] += 1
+    hist = np.zeros(start[n])
+    if old_start.shape[0] - 1 == n:
+        for i in range(n):
+            for k in range(start[i], start[i + 1]):
+                for q in range(old_start[i], old_start[i + 1]):
+                    if old_s[q] == sl[k]:
+                        hist[k] = old_hist[q]
+                        break
+    return start, sl, hist
+
+
+@njit(cache=True, inline="always")
+def _seg_dist(x, y, x1, y1, x2, y2):
+    ex = x2 - x1
+    ey = y2 - y1
+    l2 = ex * ex + ey * ey
+    s = ((x - x1) * ex + (y - y1) * ey) / l2
+    if s < 0.0:
+        s = 0.0
+    elif s > 1.0:
+        s = 1.0
+    dx = x - (x1 + s * ex)
+    dy = y - (y1 + s * ey)
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def _rebuild(px, py, r, kind, Lx, skin, seg, seg_active, start, nj, hist, sstart, sl, shist, x0, y0,
+             reset_hist):
+    """Rebuild the grain-pair and grain-segment lists (histories carried over), remember the
+    positions the skin test measures displacements from. On a failed grain-pair build the
+    segment list is left as it was and the status is returned."""
+    start, nj, shift, hist, st = build_pairs(px, py, r, kind, Lx, skin, start, nj, hist)
+    if st != OK:
+        return start, nj, shift, hist, sstart, sl, shist, st
+    sstart, sl, shist = build_seg_pairs(px, py, r, kind, seg, seg_active, skin, sstart, sl, shist)
+    if reset_hist:
+        hist[:] = 0.0
+        shist[:] = 0.0
+    for i in range(px.shape[0]):
+        x0[i] = px[i]
+        y0[i] = py[i]
+    return start, nj, shift, hist, sstart, sl, shist, st
+
+
+@njit(cache=True)
+def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, wgroup,
+            seg, seg_active, seg_mu,
+            start, nj, shift, hist, sstart, sl, shist,
+            x0, y0,
+            nsteps, dt, gx, gy, kn, kt, mu, ce, clip, Lx, skin, max_overlap,
+            rebuild_every, reset_hist_on_rebuild,
+            seg_force, group_force, frozen_force, info):
+    """Advance nsteps symplectic-Euler steps, rebuilding the lists as needed.
+
+    seg_force (ns, 2) and group_force (2,) accumulate, summed over the steps, the force the
+    grains exert on each segment and on the frozen grains with wgroup == 1; frozen_force (n, 2) the force
+    on each frozen grain (the base: basal friction under the dead zone).
+    info[0]: status, info[1]: rebuilds, info[2]: max overlap seen, info[3]: steps done,
+    info[4]: contacts (last step).
+    Returns the (possibly rebuilt) lists.
+    """
+    n = px.shape[0]
+    ns = seg.shape[0]
+    half_skin2 = 0.25 * skin * skin
+    skin2 = skin * skin
+    need = False
+    maxov = info[2]
+    for step in range(nsteps):
+        if need or (rebuild_every > 0 and step % rebuild_every == 0):
+            start, nj, shift, hist, sstart, sl, shist, st = _rebuild(
+                px, py, r, kind, Lx, skin, seg, seg_active, start, nj, hist, sstart, sl, shist, x0, y0,
+                reset_hist_on_rebuild)
+            if st != OK:
+                info[0] = st
+                info[3] = step
+                return start, nj, shift, hist, sstart, sl, shist
+            info[1] += 1
+            need = False
+        for i in range(n):
+            fx[i] = m[i] * gx
+            fy[i] = m[i] * gy
+            tq[i] = 0.0
+        ncont = 0
+        # grain-grain contacts
+        for i in range(n):
+            pxi = px[i]
+            pyi = py[i]
+            ri = r[i]
+            for k in range(start[i], start[i + 1]):
+                j = nj[k]
+                dx = pxi - px[j] + shift[k] * Lx
+                dy = pyi - py[j]
+                rs = ri + r[j]
+                d2 = dx * dx + dy * dy
+                if d2 >= rs * rs:
+                    if hist[k] != 0.0:
+                        hist[k] = 0.0
+                    continue
+                ncont += 1
+                dist = math.sqrt(d2)
+                inv = 1.0 / dist
+                nx = dx * inv
+                ny = dy * inv
+                delta = rs - dist
+                if delta > maxov:
+                    maxov = delta
+                # m* = 1/(1/m_i + 1/m_j); inv_m = 0 for frozen grains (infinite mass)
+                eta = ce * math.sqrt(kn / (inv_m[i] + inv_m[j]))
+                rvx = vx[i] - vx[j]
+                rvy = vy[i] - vy[j]
+                vn = rvx * nx + rvy * ny
+                vt = -rvx * ny + rvy * nx - (w[i] * ri + w[j] * r[j])
+                fn = kn * delta - eta * vn
+                if clip and fn < 0.0:
+                    fn = 0.0
+                xi = hist[k] + vt * dt
+                ft = -kt * xi
+                fmax = mu * kn * delta
+                if abs(ft) > fmax:
+                    ft = math.copysign(fmax, ft)
+                    xi = -ft / kt
+                hist[k] = xi
+                Fx = fn * nx - ft * ny
+                Fy = fn * ny + ft * nx
+                fx[i] += Fx
+                fy[i] += Fy
+                fx[j] -= Fx
+                fy[j] -= Fy
+                tq[i] -= ri * ft
+                tq[j] -= r[j] * ft
+                if kind[j] == FROZEN:  # the force on j is -F
+                    frozen_force[j, 0] -= Fx
+                    frozen_force[j, 1] -= Fy
+                    if wgroup[j] == 1:
+                        group_force[0] -= Fx
+                        group_force[1] -= Fy
+                elif kind[i] == FROZEN:
+                    frozen_force[i, 0] += Fx
+                    frozen_force[i, 1] += Fy
+                    if wgroup[i] == 1:
+                        group_force[0] += Fx
+                        group_force[1] += Fy
+        # grain-segment contacts
+        for i in range(n):
+            for k in range(sstart[i], sstart[i + 1]):
+                s = sl[k]
+                x1 = seg[s, 0]
+                y1 = seg[s, 1]
+                ex = seg[s, 2] - x1
+                ey = seg[s, 3] - y1
+                u = ((px[i] - x1) * ex + (py[i] - y1) * ey) / (ex * ex + ey * ey)
+                if u < 0.0:
+                    u = 0.0
+                elif u > 1.0:
+                    u = 1.0
+                dx = px[i] - (x1 + u * ex)
+                dy = py[i] - (y1 + u * ey)
+                d2 = dx * dx + dy * dy
+                ri = r[i]
+                if d2 >= ri * ri or not seg_active[s]:
+                    if shist[k] != 0.0:
+                        shist[k] = 0.0
+                    continue
+                ncont += 1
+                dist = math.sqrt(d2)
+                nx = dx / dist
+                ny = dy / dist
+                delta = ri - dist
+                if delta > maxov:
+                    maxov = delta
+                eta = ce * math.sqrt(m[i] * kn)
+                vn = vx[i] * nx + vy[i] * ny
+                vt = -vx[i] * ny + vy[i] * nx - w[i] * ri
+                fn = kn * delta - eta * vn
+                if clip and fn < 0.0:
+                    fn = 0.0
+                xi = shist[k] + vt * dt
+                ft = -kt * xi
+                fmax = seg_mu[s] * kn * delta
+                if abs(ft) > fmax:
+                    ft = math.copysign(fmax, ft)
+                    xi = -ft / kt if kt > 0.0 else 0.0
+                shist[k] = xi
+                Fx = fn * nx - ft * ny
+                Fy = fn * ny + ft * nx
+                fx[i] += Fx
+                fy[i] += Fy
+                tq[i] -= ri * ft
+                seg_force[s, 0] -= Fx
+                seg_force[s, 1] -= Fy
+        if maxov > max_overlap:
+            info[0] = ERR_OVERLAP
+            info[2] = maxov
+            info[3] = step
+            return start, nj, shift, hist, sstart, sl, shist
+        # symplectic Euler
+        for i in range(n):
+            if kind[i] != MOBILE:
+                continue
+            vxi = vx[i] + fx[i] * inv_m[i] * dt
+            vyi = vy[i] + fy[i] * inv_m[i] * dt
+            vx[i] = vxi
+            vy[i] = vyi
+            if spin_free[i]:
+                w[i] += tq[i] * inv_I[i] * dt
+            sx = vxi * dt
+            sy = vyi * dt
+            if sx * sx + sy * sy > skin2:
+                info[0] = ERR_DISPLACEMENT
+                info[3] = step
+                return start, nj, shift, hist, sstart, sl, shist
+            px[i] += sx
+            py[i] += sy
+            ddx = px[i] - x0[i]
+            ddy = py[i] - y0[i]
+            if ddx * ddx + ddy * ddy > half_skin2:
+                need = True
+        info[4] = ncont
+    info[2] = maxov
+    info[3] = nsteps
+    if need:
+        start, nj, shift, hist, sstart, sl, shist, st = _rebuild(
+            px, py, r, kind, Lx, skin, seg, seg_active, start, nj, hist, sstart, sl, shist, x0, y0,
+            reset_hist_on_rebuild)
+        if st != OK:
+            info[0] = st
+        else:
+            info[1] += 1
+    return start, nj, shift, hist, sstart, sl, shist

@@ -1,0 +1,167 @@
+"""A/B of the DEM kernel (dem/_kernels.py) against the frozen reference copy, in one process (not a test).
+
+    python benchmarks/bench_dem_ab.py [--rounds 7] [--steps 20000] [--no-identity]
+
+The reference is benchmarks/_dem_kernels_ref.py, the kernel as it was at commit 878bb9f (before issue 12
+item 5); System drives either through dem.system.K (swapped while a reference system steps).
+
+1. Bit identity: the same system is built twice and stepped in chunks, one copy by each kernel; after every
+   chunk x, y, vx, vy, w, the segment / group / per-frozen-grain forces of the chunk, n_contacts, max_overlap
+   and the tangential histories of the pairs in contact (i, j, ξ and grain, segment, ξ) must be equal
+   (np.array_equal, and the bytes for the histories). Three systems: a periodic chute with a wall of frozen
+   grains, a reservoir (segments back, gate, wall; settled with the gate closed, then opened) and the periodic
+   chute of bench_dem.py without a wall.
+2. Speed: the bench_dem.py chute (2000 grains, 24°, brought to a flowing state by the reference kernel), two
+   copies advanced --steps steps per round, one by each kernel, the order alternated per round; the copies
+   stay bit-identical (checked every round). Prints both rates (M particle-steps/s, all grains counted as
+   bench_dem.py does), the median of the per-round ratios new/ref and the load average.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import copy
+import importlib.util
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import dem.system as dsys
+from dem import _kernels as K_NEW
+from dem.build import open_gate, periodic_chute, reservoir_chute
+
+HERE = Path(__file__).resolve().parent
+
+
+def _load_ref():
+    spec = importlib.util.spec_from_file_location("_dem_kernels_ref", HERE / "_dem_kernels_ref.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["_dem_kernels_ref"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+K_REF = _load_ref()
+
+
+@contextlib.contextmanager
+def kernel(mod):
+    old = dsys.K
+    dsys.K = mod
+    try:
+        yield
+    finally:
+        dsys.K = old
+
+
+def contact_histories(s):
+    """(i, j, ξ) of the grain pairs and (i, segment, ξ) of the grain-segment pairs with ξ ≠ 0, in list order:
+    independent of which pairs out of contact a neighbour list holds."""
+    start, nj, shift, hist, ss, sl, shh = s._lists
+    ii = np.repeat(np.arange(s.n), np.diff(start))
+    si = np.repeat(np.arange(s.n), np.diff(ss))
+    c = hist != 0.0
+    cs = shh != 0.0
+    return ii[c], nj[c], hist[c], si[cs], sl[cs], shh[cs]
+
+
+def assert_same(a, b, what):
+    for k in ("x", "y", "vx", "vy", "w"):
+        assert np.array_equal(getattr(a, k), getattr(b, k)), f"{what}: {k} differs"
+    assert a.n_contacts == b.n_contacts and a.max_overlap == b.max_overlap, f"{what}: contacts/overlap differ"
+    assert np.array_equal(a.last_frozen_force, b.last_frozen_force), f"{what}: frozen-grain forces differ"
+    for u, v in zip(contact_histories(a), contact_histories(b)):
+        assert u.tobytes() == v.tobytes(), f"{what}: histories differ"
+
+
+def step_both(a, b, nsteps, what):
+    with kernel(K_REF):
+        fa = a.step(nsteps)
+    fb = b.step(nsteps)
+    assert np.array_equal(fa[0], fb[0]) and np.array_equal(fa[1], fb[1]), f"{what}: segment/group forces differ"
+    assert_same(a, b, what)
+
+
+def identity(chunks=5, chunk=1000):
+    out = []
+    # 1. periodic chute with a wall of frozen grains (group 1), brought to a flowing state by the reference
+    s = periodic_chute(2, 1900, 100, 26.0, wall_height_d=6.0)
+    with kernel(K_REF):
+        s.step(40000)
+    a, b = s, copy.deepcopy(s)
+    for _ in range(chunks):
+        step_both(a, b, chunk, "chute with a wall of frozen grains")
+    out.append(("periodic chute, wall of frozen grains (2000 grains)", a.n, chunks * chunk, a.n_contacts))
+    # 2. reservoir with segments: settled with the gate closed, the gate opened, flowing onto a wall segment
+    s = reservoir_chute(1, 32.0, 40, 20, 20, gate_aperture_d=8.0, wall_height_d=4.0, wall_x_d=3.0)
+    with kernel(K_REF):
+        s.step(30000)
+    open_gate(s)
+    a, b = s, copy.deepcopy(s)
+    for _ in range(chunks * 4):
+        step_both(a, b, chunk, "reservoir")
+    assert np.any(a._lists[6] != 0.0), "reservoir: no grain-segment contact was compared"
+    out.append(("reservoir + gate opened + wall segment", a.n, chunks * chunk * 4, a.n_contacts))
+    # 3. periodic chute without a wall, from the lattice (the first contacts, the first rebuilds)
+    a = periodic_chute(1, 1900, 100, 24.0)
+    b = copy.deepcopy(a)
+    for _ in range(chunks * 4):
+        step_both(a, b, chunk, "chute without a wall")
+    out.append(("periodic chute, no wall, from the lattice", a.n, chunks * chunk * 4, a.n_contacts))
+    return out
+
+
+def speed(rounds, steps, prerun_s=0.15):
+    s = periodic_chute(1, 1900, 100, 24.0)
+    with kernel(K_REF):
+        s.step(int(prerun_s / s.dt))
+    ref, new = s, copy.deepcopy(s)
+    new.step(2000)  # compile outside the timing
+    with kernel(K_REF):
+        ref.step(2000)
+    rr, rn, ratio = [], [], []
+    for rnd in range(rounds):
+        rates = {}
+        for which in (("ref", "new") if rnd % 2 == 0 else ("new", "ref")):
+            sysm = ref if which == "ref" else new
+            ps0, w0 = sysm.particle_steps, sysm.wall_time_s
+            if which == "ref":
+                with kernel(K_REF):
+                    sysm.step(steps)
+            else:
+                sysm.step(steps)
+            rates[which] = (sysm.particle_steps - ps0) / (sysm.wall_time_s - w0)
+        assert_same(ref, new, "speed chute")
+        rr.append(rates["ref"])
+        rn.append(rates["new"])
+        ratio.append(rates["new"] / rates["ref"])
+        print(f"round {rnd}: ref {rates['ref'] / 1e6:.1f}  new {rates['new'] / 1e6:.1f} M/s  ratio "
+              f"{ratio[-1]:.3f}  (load {os.getloadavg()[0]:.2f})", flush=True)
+    return rr, rn, ratio, new
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--no-identity", action="store_true")
+    a = ap.parse_args(argv)
+    t0 = time.time()
+    load0 = os.getloadavg()
+    if not a.no_identity:
+        for what, n, nst, nc in identity():
+            print(f"bit-identical: {what}: {n} grains, {nst} steps, {nc} contacts at the end")
+    rr, rn, ratio, s = speed(a.rounds, a.steps)
+    print(f"ref {statistics.median(rr) / 1e6:.1f} M/s (best {max(rr) / 1e6:.1f}), "
+          f"new {statistics.median(rn) / 1e6:.1f} M/s (best {max(rn) / 1e6:.1f}); "
+          f"median ratio new/ref {statistics.median(ratio):.3f} (ratios {', '.join(f'{x:.3f}' for x in ratio)}); "
+          f"{s.n_contacts / s.n_active:.2f} contacts per grain; "
+          f"load average {load0[0]:.2f} -> {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; {time.time() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
