@@ -34,6 +34,7 @@ import numpy as np
 from . import build
 from .io import load_state, save_state
 from .observe import DeadZoneGrid, Station, basal_friction, dead_zone_geometry, running_mean
+from .regime import DEPTH_CONVENTION, content_depths
 from .params import DEFAULT
 from .system import MOBILE, REMOVED, System
 
@@ -294,7 +295,8 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
         for j, st in enumerate(stations):
             st.reset()
             r = st.sample(s)
-            row[f"h{j}_m"] = r["h_m"]
+            row[f"a{j}_m"] = r["a_m"]
+            row[f"h{j}_m"] = math.nan  # the depth from the content, once the station's φ_ref is known (below)
             row[f"u{j}_m_s"] = r["u_m_s"]
             row[f"phi{j}"] = r["phi"]
             if s.t >= steady_from:
@@ -350,6 +352,14 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
         bar.close()
 
     # ---------------------------------------------------------------- outputs
+    # station depths from the grain content (dem.observe, dem.regime.content_depths): h = a/φ where the sample
+    # is dense, else a/φ_ref, φ_ref = the median φ of the station's dense samples thicker than 2 d
+    phi_refs = []
+    for j in range(len(stations)):
+        hj, pr = content_depths([r[f"a{j}_m"] for r in rows], [r[f"phi{j}"] for r in rows], d0)
+        phi_refs.append(pr)
+        for r, h in zip(rows, hj):
+            r[f"h{j}_m"] = float(h)
     t = np.array([r["t_s"] for r in rows])
     FN = np.array([r["FN_N_m"] for r in rows])
     FT = np.array([r["FT_N_m"] for r in rows])
@@ -381,7 +391,8 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
                    [{"x_rel_wall_m": a, "dead_zone_top_m": b, "free_surface_m": f} for a, b, f in zip(xc, top, fs)])
     st_res = []
     for j, st in enumerate(steady_st):
-        r = st.reduce()
+        r = st.reduce(phi_ref=phi_refs[j])
+        r["phi_ref"] = phi_refs[j]
         r["x_m"] = st.x_c
         # steadiness over the averaging window: the trend of the station's ū(t) (a line fit)
         uj = np.array([row[f"u{j}_m_s"] for row in rows])
@@ -423,7 +434,7 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
         "max_overlap_d": s.max_overlap / d0, "y_bed_m": y_bed, "n_reinjected": getattr(s, "n_reinjected", 0),
         "params": {k: getattr(p, k) for k in p.__dataclass_fields__},
         "conventions": {"force_per_width": "force / d_mean", "phi": "(2/3) phi_2D", "h": "from the bed level (mean top of the base grains)",
-                        "dead_zone_threshold_m_s": thr},
+                        "dead_zone_threshold_m_s": thr, "station_depth": DEPTH_CONVENTION},
         "results": res,
     }
     (out_dir / "summary.json").write_text(json.dumps(_finite(summary), indent=2, default=_json_default,

@@ -6,10 +6,18 @@ Conventions
 * Area fraction φ_2D: the exact area of the grains' discs (their equatorial sections) falling in a strip,
   over the strip's area. The 3D-equivalent volume fraction is φ = (2/3) φ_2D (REFERENCE §4: a planar
   layer of spheres of thickness d), so ρ̄ = ρ_p φ. Both are reported.
-* Flow depth h = (grain area per unit length) / φ_2D,bulk, with φ_2D,bulk the mean area fraction of the
-  strips in the core of the flow, [0.2 h, 0.8 h] (found by one fixed-point refinement from the strips above
-  half the maximum); ū = area-weighted mean vx (= momentum /
-  mass); β = ∫φ u² dy ∫φ dy / (∫φ u dy)² from the time-averaged profile (β = 5/4 for Bagnold).
+* Grain content a = (2/3) (disc area of the station's grains inside its strips, y >= 0) / width (m): the
+  grains' 3D-equivalent volume per unit bed area, exact (no depth or packing assumed). The bulk packing
+  φ = (2/3) φ_2D,bulk, φ_2D,bulk the mean area fraction of the strips in the core of the flow,
+  [0.2 h*, 0.8 h*] with h* = (2/3) × area / φ_2D,bulk (one fixed-point refinement from the strips above half
+  the maximum).
+* Flow depth from the grain content (issue 12; the rule is :func:`dem.regime.depth_from_content`, one place):
+  h = a/φ where the station is dense (φ >= dem.regime.PHI_DENSE_MIN = 0.3), else a/φ_ref, φ_ref the station's
+  reference dense packing: for a time series the median φ of its dense samples thicker than 2 d
+  (:func:`dem.regime.reference_packing`), for the steady-window profile the same φ_ref of the station's
+  series. (h = area/φ_bulk everywhere made a dilute cloud ahead of a front metres deep: φ_bulk ~ 1e-3.)
+* ū = area-weighted mean vx (= momentum / mass); β = ∫φ u² dy ∫φ dy / (∫φ u dy)² from the time-averaged
+  profile (β = 5/4 for Bagnold).
 * Forces per unit width are force / d_mean (the layer's thickness, REFERENCE §4). The wall's normal force
   FN is the x component of the force the grains exert on it (positive down the slope), FT its y component.
 """
@@ -90,31 +98,36 @@ class Station:
         self.n += 1
         return self.reduce(a, au, auu, 1)
 
-    def reduce(self, a=None, au=None, auu=None, n=None):
-        """(h, ū, φ_2D bulk, β) of the given or accumulated profiles."""
+    def reduce(self, a=None, au=None, auu=None, n=None, phi_ref=math.nan):
+        """(a, h, ū, φ_2D bulk, φ, β) of the given or accumulated profiles; h = depth_from_content(a, φ, φ_ref)
+        (module docstring: nan for a dilute sample when no φ_ref is given)."""
+        from .regime import depth_from_content  # (dem.regime imports this module)
+
         if a is None:
             a, au, auu, n = self.sum_a, self.sum_au, self.sum_auu, self.n
         if n == 0:
-            return dict(h_m=math.nan, u_m_s=math.nan, phi2d=math.nan, phi=math.nan, beta=math.nan)
+            return dict(a_m=math.nan, h_m=math.nan, u_m_s=math.nan, phi2d=math.nan, phi=math.nan, beta=math.nan)
         dy = np.diff(self.edges)
         phi = a / (n * self.width * dy)
         tot = a.sum() / n / self.width  # grain area per unit length
         if tot <= 0:
-            return dict(h_m=0.0, u_m_s=math.nan, phi2d=math.nan, phi=math.nan, beta=math.nan)
+            return dict(a_m=0.0, h_m=0.0, u_m_s=math.nan, phi2d=math.nan, phi=math.nan, beta=math.nan)
         body = phi > 0.5 * phi.max()
         phib = float(phi[body].mean())
         h = tot / phib
-        # refine: the bulk is the strips inside [0.2 h, 0.8 h] (no partly filled edge strips)
+        # refine: the bulk is the strips inside [0.2 h*, 0.8 h*] (no partly filled edge strips)
         lo, hi = self.edges[:-1], self.edges[1:]
         core = (lo >= 0.2 * h) & (hi <= 0.8 * h)
         if core.sum() >= 2 and phi[core].mean() > 0:  # (a few saltating grains can leave the core strips empty)
             phib = float(phi[core].mean())
-            h = tot / phib
+        content = 2.0 / 3.0 * tot
+        phi3 = 2.0 / 3.0 * phib
         ubar = au.sum() / a.sum()
         with np.errstate(invalid="ignore", divide="ignore"):
             uprof = np.where(a > 0, au / np.where(a > 0, a, 1), 0.0)
         beta = float((a * uprof ** 2).sum() * a.sum() / (au.sum() ** 2)) if au.sum() != 0 else math.nan
-        return dict(h_m=float(h), u_m_s=float(ubar), phi2d=phib, phi=2.0 / 3.0 * phib, beta=beta)
+        return dict(a_m=float(content), h_m=float(depth_from_content(content, phi3, phi_ref)), u_m_s=float(ubar),
+                    phi2d=phib, phi=phi3, beta=beta)
 
     def profile(self):
         """Time-averaged profile: y (strip centres, from the bed), φ_2D, u."""

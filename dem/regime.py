@@ -30,6 +30,7 @@ from .observe import Station, wrap_dx
 from .system import FROZEN, MOBILE
 
 PHI_DENSE_MIN = 0.3  # 3D-equivalent φ below which a station's own packing is not used to convert a to h
+THICK_D = 2.0  # a station's reference packing is the median φ of its dense samples thicker than this (in d)
 
 
 def content(x, r, x_c, width, Lx=0.0):
@@ -39,12 +40,56 @@ def content(x, r, x_c, width, Lx=0.0):
     return 2.0 / 3.0 * float(np.sum(np.pi * np.asarray(r)[sel] ** 2)) / width
 
 
-def depth_from_content(a, phi, phi_in):
-    """h = a/φ where φ >= PHI_DENSE_MIN, else a/φ_in (module docstring); works on arrays."""
+DEPTH_CONVENTION = (f"a<j>_m = grain content (2/3) x disc area in the station's strips / width (m) = phi h, exact; "
+                    f"h<j>_m = a/phi where phi >= {PHI_DENSE_MIN} (dense), else a/phi_ref, phi_ref = median phi of "
+                    f"the station's dense samples thicker than {THICK_D:g} d (stations[j].phi_ref); the steady-window "
+                    "station h: the same rule on the accumulated profile (issue 12; dem.regime.depth_from_content)")
+
+
+def depth_from_content(a, phi, phi_ref):
+    """The depth of grain content a (m): a/φ where the sample's own packing is dense (φ >= PHI_DENSE_MIN), else
+    a/φ_ref, φ_ref the station's reference dense packing (a dilute cloud gets the depth of its grains packed
+    like the flow, not metres); 0 where a <= 0. The one rule for every DEM depth (dem.observe.Station, the
+    time series, the regime stations, make.py's h_max); works on arrays."""
     a = np.asarray(a, float)
     phi = np.asarray(phi, float)
     ok = np.isfinite(phi) & (phi >= PHI_DENSE_MIN)
-    return np.where(ok, a / np.where(ok, phi, 1.0), a / phi_in)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        h = np.where(ok, a / np.where(ok, phi, 1.0), a / phi_ref)
+    return np.where(a > 0, h, 0.0)
+
+
+def reference_packing(a, phi, d):
+    """φ_ref of a station's time series (a, φ: per sample): the median φ of its dense samples (φ >=
+    PHI_DENSE_MIN) thicker than THICK_D grain diameters d (a/φ > 2 d); if none is that thick, the median of its
+    dense samples; nan if it has none (then its dilute samples have no depth)."""
+    a = np.asarray(a, float)
+    phi = np.asarray(phi, float)
+    ok = np.isfinite(phi) & (phi >= PHI_DENSE_MIN)
+    thick = ok & (a > THICK_D * d * np.where(ok, phi, 0.0))
+    sel = thick if thick.any() else ok
+    return float(np.median(phi[sel])) if sel.any() else math.nan
+
+
+def content_depths(a, phi, d):
+    """(h, φ_ref) of a station's time series: h = depth_from_content(a, φ, φ_ref), φ_ref = reference_packing."""
+    phi_ref = reference_packing(a, phi, d)
+    return depth_from_content(a, phi, phi_ref), phi_ref
+
+
+def station_series(ts, j, d):
+    """(a, h, φ, φ_ref) of station j of a time series (a dict of columns: timeseries.csv): a = a<j>_m and h =
+    h<j>_m (written by this rule), or for a series written before the content convention (no a<j>_m)
+    a = h<j>_m φ<j> (exact: the old h was area/φ_bulk) and h, φ_ref by :func:`content_depths`, so that an
+    unconverted series reads as a converted one. nan content -> 0."""
+    phi = np.asarray(ts[f"phi{j}"], float)
+    if f"a{j}_m" in ts:
+        a = np.nan_to_num(np.asarray(ts[f"a{j}_m"], float), nan=0.0)
+        return a, np.asarray(ts[f"h{j}_m"], float), phi, reference_packing(a, phi, d)
+    h = np.nan_to_num(np.asarray(ts[f"h{j}_m"], float), nan=0.0)
+    a = np.where(np.isfinite(phi), h * np.nan_to_num(phi), 0.0)
+    h, phi_ref = content_depths(a, phi, d)
+    return a, h, phi, phi_ref
 
 
 def held_mass(x, m, kind, x_w, distances, d0, Lx=0.0):

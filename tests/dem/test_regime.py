@@ -36,7 +36,7 @@ def test_content_counts_the_grains_in_the_window_exactly_and_wraps():
 def test_depth_from_content_is_not_inflated_by_a_dilute_cloud():
     # a dense station: h = a/phi; a few grains (phi ~ 1e-4) get the depth of their grains packed at phi_in
     a = np.array([5e-3, 1e-5])
-    h = depth_from_content(a, np.array([0.5, 1e-4]), phi_in=0.45)
+    h = depth_from_content(a, np.array([0.5, 1e-4]), phi_ref=0.45)
     assert h[0] == pytest.approx(1e-2)
     assert h[1] == pytest.approx(1e-5 / 0.45)
     assert depth_from_content(2e-3, PHI_DENSE_MIN - 1e-9, 0.5) == pytest.approx(4e-3)

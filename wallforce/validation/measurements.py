@@ -2,7 +2,9 @@
 and block standard errors, the steady window, the stations, the grain content a = φh, the incoming flow of
 a run at a station (grains conserved), and the bed friction measured under the dead zone.
 
-Conventions (dem/observe.py): φ = (2/3) φ_2D (3D-equivalent), h = grain area per length / φ_2D of the body.
+Conventions (dem/observe.py, dem/regime.py): φ = (2/3) φ_2D (3D-equivalent); a<j>_m = the grain content φh
+(exact); h<j>_m = a/φ where the station is dense (φ >= 0.3), else a/φ_ref (dem.regime.depth_from_content).
+Series of the old convention (h = area/φ_bulk, no a<j>_m) read the same (dem.regime.station_series).
 """
 
 from __future__ import annotations
@@ -49,36 +51,41 @@ def station_index(run, x_m):
 
 
 def grain_content(ts, j):
-    """(a, ū, φ) of station j of a DEM time series: a = φ h, the grains' (3D-equivalent) volume per unit bed
-    area, nan -> 0, and ū (nan -> 0). a is what the DEM measures exactly; h = a/φ_bulk is not, where the
-    station holds a dilute cloud (a few saltating grains ahead of a front give φ_bulk ~ 1e-4 and h of metres).
-    So the depths fed to the model or compared with Savage-Hutter are a/φ_ref at the φ_ref they are used with
-    (the same grains at that packing)."""
-    h = np.nan_to_num(ts[f"h{j}_m"], nan=0.0)
-    phi = ts[f"phi{j}"]
-    a = np.where(np.isfinite(phi), h * np.nan_to_num(phi), 0.0)
+    """(a, ū, φ) of station j of a DEM time series: a = a<j>_m, the grains' (3D-equivalent) volume per unit bed
+    area (a series of the old convention: a = h φ, exact there), nan -> 0, and ū (nan -> 0). a is what the DEM
+    measures exactly; a depth needs a packing, and where the station holds a dilute cloud (a few saltating
+    grains ahead of a front: φ ~ 1e-3) its own φ is not one. So the depths fed to the model or compared with
+    Savage-Hutter are a/φ_ref at the φ_ref they are used with (the same grains at that packing)."""
+    from dem.regime import station_series
+
+    a = station_series(ts, j, 1e-3)[0]
     u = np.nan_to_num(ts[f"u{j}_m_s"], nan=0.0)
-    return a, u, phi
+    return a, u, ts[f"phi{j}"]
 
 
 def incoming_flow(tw, x_m, window, phi_max=None):
     """(t, h, ū, φ) at the station of run tw nearest x_m, smoothed by a running mean over ``window`` (s),
     conserving the grains: the model's ρ̄ h ū is the DEM's grain flux.
 
-    φ: the running mean where the flow is thicker than 2 grains, its median elsewhere, capped below phi_max
-    (the model needs φ <= φ_zm); h = ⟨a⟩/φ with a = φh the grain content (grain_content); ū = ⟨a ū⟩/⟨a⟩ (a
-    thin, noisy front weighs little)."""
+    φ: the running mean of the sample's own φ where it is dense and thicker than 2 grains, of the station's
+    reference packing φ_ref elsewhere (dem.regime.reference_packing: the median φ of those samples), capped
+    below phi_max (the model needs φ <= φ_zm); h = ⟨a⟩/φ with a = φh the grain content (grain_content);
+    ū = ⟨a ū⟩/⟨a⟩ (a thin, noisy front weighs little)."""
+    from dem.regime import PHI_DENSE_MIN, THICK_D, reference_packing
+
     j = station_index(tw, x_m)
     ts = tw.timeseries()
     t = ts["t_s"]
+    d = float(tw.summary.get("params", {}).get("d_mean_m", 1e-3))
     a, u, phi = grain_content(ts, j)
-    h = np.nan_to_num(ts[f"h{j}_m"], nan=0.0)
     a_s = running_mean(t, a, window)
     q = running_mean(t, a * u, window)
     us = np.where(a_s > 1e-9, q / np.where(a_s > 1e-9, a_s, 1.0), 0.0)
     us = np.maximum(us, 0.0)
-    thick = (h > 2e-3) & np.isfinite(phi) & (np.nan_to_num(phi) > 0)
-    med = float(np.median(phi[thick])) if thick.any() else 0.55
+    p0 = np.nan_to_num(phi)
+    thick = np.isfinite(phi) & (p0 >= PHI_DENSE_MIN) & (a > THICK_D * d * p0)
+    med = reference_packing(a, phi, d)
+    med = med if math.isfinite(med) else 0.55
     ph = running_mean(t, np.where(thick, phi, med), window)
     if phi_max is not None:
         ph = np.minimum(ph, 0.999 * phi_max)

@@ -66,17 +66,29 @@ def _dest(name, seed):
     return (REGIME_DIR if name.startswith(("regime_", "paper_")) else HERE) / f"{name}_s{seed}"
 
 
+def station_depths(ts, j, d=1e-3):
+    """(a, h, φ, φ_ref) of station j of a time series (dem.regime.station_series: the one rule for every
+    depth, h = a/φ where dense, else a/φ_ref; reads a series of the old convention the same way)."""
+    from dem.regime import station_series
+
+    return station_series(ts, j, d)
+
+
 def h_max_content(ref_dir: Path, j=1, window_s=0.05):
-    """h_max of a no-wall avalanche at its station j from the grain content (issue 12): the maximum of the
-    running mean of a = φ h (exact), over the median φ of the samples thicker than 2 d (as the cross-check's
-    incoming flow): a dilute cloud ahead of the front cannot inflate it. Returns (h_max, φ used)."""
+    """h_max of a no-wall avalanche at its station j: the maximum of the 0.05 s running mean of the depth from
+    the grain content (station_depths; a dilute cloud ahead of the front cannot inflate it), its time and the
+    station's reference packing φ_ref. avalanche.csv's st<j>_h_max_m and the wall heights H = k h_max of the
+    avalanche wall runs are this. Returns (h_max, t, φ_ref)."""
     ts = _read_csv(ref_dir / "timeseries.csv")
-    h = np.nan_to_num(ts[f"h{j}_m"])
-    phi = ts[f"phi{j}"]
-    a = np.where(np.isfinite(phi), h * np.nan_to_num(phi), 0.0)
-    thick = (h > 2e-3) & np.isfinite(phi)
-    ph = float(np.median(phi[thick])) if thick.any() else 0.5
-    return float(np.max(running_mean(ts["t_s"], a, window_s))) / ph, ph
+    _, h, _, ph = station_depths(ts, j, _d_of(ref_dir))
+    hm = running_mean(ts["t_s"], np.nan_to_num(h), window_s)
+    i = int(np.argmax(hm))
+    return float(hm[i]), float(ts["t_s"][i]), ph
+
+
+def _d_of(run_dir: Path):
+    p = run_dir / "summary.json"
+    return json.loads(p.read_text())["params"]["d_mean_m"] if p.exists() else 1e-3
 
 
 def _read_csv(path):
@@ -84,13 +96,6 @@ def _read_csv(path):
         keys = f.readline().strip().split(",")
         data = np.array([[float(v) for v in line.split(",")] for line in f if line.strip()])
     return {k: data[:, j] for j, k in enumerate(keys)}
-
-
-def h_max_at_wall_station(ref_dir: Path, window_s=0.05):
-    """h_max of the no-wall avalanche at its station 1 (x0 = 200 d): the maximum of the running mean of h(t)."""
-    ts = _read_csv(ref_dir / "timeseries.csv")
-    h = np.nan_to_num(ts["h1_m"])
-    return float(np.max(running_mean(ts["t_s"], h, window_s)))
 
 
 HSTOP_H_D = (5, 20)
@@ -112,27 +117,25 @@ def hstop_case(name):
 
 def twin_inflow(twin_dir: Path, theta_deg, j=1, window_s=0.05):
     """The inflow of an avalanche wall run: its no-wall twin (same seed, the same trajectory until the wall is
-    felt) at station j, the wall's x0, at the peak of the running mean of its grain content: h = a/φ (φ the
-    median of the samples thicker than 2 d), ū = ⟨aū⟩/⟨a⟩ there (the flow that would arrive without a wall)."""
+    felt) at station j, the wall's x0, at the peak of the running mean of its depth from the grain content
+    (h_max_content: h = h_max), ū = ⟨aū⟩/⟨a⟩ and φ = ⟨a⟩/⟨h⟩ there (the flow that would arrive without a wall)."""
     ts = _read_csv(twin_dir / "timeseries.csv")
     t = ts["t_s"]
-    h = np.nan_to_num(ts[f"h{j}_m"])
-    phi = ts[f"phi{j}"]
-    a = np.where(np.isfinite(phi), h * np.nan_to_num(phi), 0.0)
+    a, h, _, ph = station_depths(ts, j, _d_of(twin_dir))
+    h = np.nan_to_num(h)
     u = np.nan_to_num(ts[f"u{j}_m_s"])
-    thick = (h > 2e-3) & np.isfinite(phi)
-    ph = float(np.median(phi[thick])) if thick.any() else 0.5
+    h_s = running_mean(t, h, window_s)
     a_s = running_mean(t, a, window_s)
     q_s = running_mean(t, a * u, window_s)
-    i = int(np.argmax(a_s))
-    hin, uin = a_s[i] / ph, q_s[i] / a_s[i]
+    i = int(np.argmax(h_s))
+    hin, uin = h_s[i], q_s[i] / a_s[i]
     tw = json.loads((twin_dir / "summary.json").read_text())
-    return {"h_m": float(hin), "u_m_s": float(uin), "phi": ph,
+    return {"h_m": float(hin), "u_m_s": float(uin), "phi": float(a_s[i] / hin), "phi_ref": ph,
             "Fr": float(uin / math.sqrt(9.81 * hin * math.cos(math.radians(theta_deg)))), "q_m2_s": float(q_s[i]),
             "a_m": float(a_s[i]), "t_s": float(t[i]), "D_m": 0.0, "x_m": tw["results"]["stations"][j]["x_m"],
             "where": (f"no-wall twin {twin_dir.name} at its station {j} (the wall's x0): peak of the {window_s:g} s "
-                      "running mean of a = phi h, h = a/phi (median phi of its samples thicker than 2 d), "
-                      "u = <a u>/<a> there")}
+                      "running mean of the depth from the grain content (h = a/phi where phi >= 0.3, else "
+                      "a/phi_ref), u = <a u>/<a>, phi = <a>/<h> there")}
 
 
 def finish_regime(summary, dest: Path, twin: Path | None):
@@ -197,6 +200,128 @@ def rebore():
     tabulate_regimes()
 
 
+REDERIVE_CMD = "python cases/reference/dem/make.py --rederive-depths"
+
+
+def rederive_run(run_dir: Path) -> dict | None:
+    """Rewrite one run written with the old station depth (h = area/φ_bulk, issue 12 item 4) to the content
+    convention of dem.regime (DEPTH_CONVENTION): timeseries.csv gains a<j>_m = h<j>_m φ<j> (exact: the old h
+    was (2/3) area / φ) before each h<j>_m, and h<j>_m becomes the content depth (the dense samples keep their
+    value, a/φ, as printed; the dilute ones get a/φ_ref); summary.json's stations get a_m, phi_ref and the same
+    rule's h_m (delta_h follows station 0), its conventions the rule, and ``depth_rederived`` what was changed.
+    Idempotent: a series that has a<j>_m and a summary whose conventions have station_depth are left alone
+    (runs of the new code: nothing to do). Returns what changed (None: nothing)."""
+    from dem.regime import DEPTH_CONVENTION, PHI_DENSE_MIN, content_depths, depth_from_content
+
+    tsp, smp = run_dir / "timeseries.csv", run_dir / "summary.json"
+    if not (tsp.exists() and smp.exists()):
+        return None
+    s = json.loads(smp.read_text())
+    d = s["params"]["d_mean_m"]
+    lines = tsp.read_text().splitlines()
+    keys = lines[0].split(",")
+    nst = sum(1 for k in keys if k.startswith("h") and k.endswith("_m") and k[1:-2].isdigit())
+    rows = [ln.split(",") for ln in lines[1:] if ln.strip()]
+    col = {k: i for i, k in enumerate(keys)}
+    changed = {}
+    phi_refs = []
+    if nst and not all(f"a{j}_m" in col for j in range(nst)):
+        new_keys, new_rows = [], [[] for _ in rows]
+        series = {}
+        for j in range(nst):
+            h = np.array([float(r[col[f"h{j}_m"]]) for r in rows])
+            phi = np.array([float(r[col[f"phi{j}"]]) for r in rows])
+            a = np.where(np.isfinite(phi), np.nan_to_num(h) * np.nan_to_num(phi), 0.0)
+            hn, pr = content_depths(a, phi, d)
+            dense = np.isfinite(phi) & (phi >= PHI_DENSE_MIN)  # their h is a/φ: kept as printed
+            series[j] = (a, hn, dense)
+            phi_refs.append(pr)
+            moved = ~dense & (a > 0)
+            changed[f"h{j}_m"] = {"phi_ref": pr, "n_samples_changed": int(moved.sum()),
+                                  "old_max_m": float(np.nanmax(h)), "new_max_m": float(np.nanmax(hn))}
+        for k in keys:
+            if k.startswith("h") and k.endswith("_m") and k[1:-2].isdigit():
+                j = int(k[1:-2])
+                new_keys += [f"a{j}_m", k]
+            else:
+                new_keys.append(k)
+        for i, r in enumerate(rows):
+            for k in keys:
+                v = r[col[k]]
+                if k.startswith("h") and k.endswith("_m") and k[1:-2].isdigit():
+                    a, hn, dense = series[int(k[1:-2])]
+                    new_rows[i].append(_fmt7(float(a[i])))
+                    new_rows[i].append(v if (dense[i] or not a[i] > 0) else _fmt7(float(hn[i])))
+                else:
+                    new_rows[i].append(v)
+        tsp.write_text("\n".join([",".join(new_keys)] + [",".join(r) for r in new_rows]) + "\n")
+    elif nst:
+        ts = _read_csv(tsp)
+        phi_refs = [content_depths(np.nan_to_num(ts[f"a{j}_m"]), ts[f"phi{j}"], d)[1] for j in range(nst)]
+    conv = s.setdefault("conventions", {})
+    if "station_depth" in conv:
+        return {"timeseries": changed} if changed else None
+    res = s.get("results", {})
+    st_changed = []
+    for j, st in enumerate(res.get("stations", [])):
+        h, phi = st.get("h_m"), st.get("phi")
+        a = h * phi if (h is not None and phi is not None and h > 0) else 0.0
+        pr = phi_refs[j] if j < len(phi_refs) else math.nan
+        hn = float(depth_from_content(a, math.nan if phi is None else phi, pr))
+        st["a_m"], st["phi_ref"] = a, pr
+        if h is not None and hn != h:
+            st_changed.append({"station": j, "h_old_m": h, "h_m": hn})
+            st["h_m"] = hn
+    if st_changed and st_changed[0]["station"] == 0 and res.get("h_e_m") is not None and res["stations"][0]["h_m"]:
+        res["delta_h"] = res["h_e_m"] / res["stations"][0]["h_m"]
+    conv["station_depth"] = DEPTH_CONVENTION
+    s["depth_rederived"] = {"command": REDERIVE_CMD,
+                            "from": ("the old station depth h = area/phi_bulk of timeseries.csv and summary.json "
+                                     "stations: a = h phi (exact), h = the content depth"),
+                            "timeseries": changed, "stations_changed": st_changed}
+    smp.write_text(json.dumps(_finite(s), indent=2, allow_nan=False) + "\n")
+    return s["depth_rederived"]
+
+
+def _fmt7(v):
+    return "nan" if not math.isfinite(v) else f"{v:.7g}"
+
+
+def rederive_depths(roots=None, log=print):
+    """rederive_run on every run under this directory (top level, regimes/, calib/runs/), then the wall runs whose
+    H = k h_max came from a twin get the twin's h_max by the content rule beside theirs (``depth_rederived.
+    twin_h_max_m``, ``wall_height_now_d``: equal to H when the command reproduces the run), the avalanche wall
+    runs of regimes/ their inflow again (finish_regime), and the tables are rewritten. Idempotent."""
+    roots = [HERE, REGIME_DIR, HERE / "calib" / "runs"] if roots is None else roots
+    dirs = [d for r in roots for d in sorted(Path(r).glob("*_s*")) if (d / "summary.json").exists()]
+    for d in dirs:
+        ch = rederive_run(d)
+        if ch:
+            moved = {k: v["n_samples_changed"] for k, v in ch.get("timeseries", {}).items()}
+            log(f"{d.name}: converted (dilute samples re-derived {moved}; stations {ch.get('stations_changed', [])})")
+    for d in dirs:
+        p = d / "summary.json"
+        s = json.loads(p.read_text())
+        if "h_max_m" not in s or "depth_rederived" not in s:
+            continue
+        twin = _twin_dir(s["case"], s["seed"]) or (HERE / f"{s['case'][:-5]}_s{s['seed']}")
+        if not (twin / "timeseries.csv").exists():
+            continue
+        k = float(s.get("H_over_h_max", 1.0))
+        hm = h_max_content(twin)[0]
+        H_d = round(s["results"]["wall_height_m"] / 1e-3, 2)
+        now = round(k * hm / 1e-3, 2)
+        s["depth_rederived"].update(twin_h_max_m=hm, wall_height_now_d=now, wall_height_d=H_d,
+                                    reproducible=bool(abs(now - H_d) < 1e-9),
+                                    wall_height_note=("H was set from the old station depth of the twin" if
+                                                      abs(now - H_d) >= 1e-9 else "H unchanged by the content rule"))
+        if s["mode"] == "avalanche" and "regime" in s.get("results", {}):
+            finish_regime(s, d, _twin_dir(s["case"], s["seed"]))
+        p.write_text(json.dumps(_finite(s), indent=2, allow_nan=False) + "\n")
+    tabulate()
+    tabulate_regimes()
+
+
 def _finite(o):
     if isinstance(o, dict):
         return {k: _finite(v) for k, v in o.items()}
@@ -228,21 +353,21 @@ def run_one(name, seed, log, redo=False, retabulate=True):
         if not (twin / "timeseries.csv").exists():
             log(f"skip {name} s{seed}: its no-wall twin {twin.name} is missing")
             return
-        hmax, ph = h_max_content(twin)
+        hmax, _, ph = h_max_content(twin)
         case["wall"]["height_d"] = round(k * hmax / 1e-3, 2)
-        note = {"wall_height_from": (f"{k:g} x h_max of {twin.name} at its station 1 (the wall's x0) from the "
-                                     f"grain content: max of the 0.05 s running mean of a = phi h over phi = {ph:.4f} "
-                                     "(median of the samples thicker than 2 d)"),
-                "h_max_m": hmax, "h_max_station_m": h_max_at_wall_station(twin), "H_over_h_max": k}
+        note = {"wall_height_from": (f"{k:g} x h_max of {twin.name} at its station 1 (the wall's x0): max of the "
+                                     "0.05 s running mean of the depth from the grain content (h = a/phi where "
+                                     f"phi >= 0.3, else a/phi_ref, phi_ref = {ph:.4f})"),
+                "h_max_m": hmax, "H_over_h_max": k}
     elif name.startswith("avalanche_") and name.endswith("_wall"):
         twin = HERE / f"{name[:-5]}_s{seed}"
         if not (twin / "timeseries.csv").exists():
             log(f"skip {name} s{seed}: its no-wall twin {twin.name} is missing")
             return
-        hmax = h_max_at_wall_station(twin)
-        d = 1e-3
-        case["wall"]["height_d"] = round(hmax / d, 2)
-        note = {"wall_height_from": f"h_max of {twin.name} at x = 200 d (running mean over 0.05 s)",
+        hmax = h_max_content(twin)[0]
+        case["wall"]["height_d"] = round(hmax / 1e-3, 2)
+        note = {"wall_height_from": (f"h_max of {twin.name} at x = 200 d: max of the 0.05 s running mean of the "
+                                     "depth from the grain content (h = a/phi where phi >= 0.3, else a/phi_ref)"),
                 "h_max_m": hmax}
     raw = ROOT / "out" / "dem_ref" / f"{name}_s{seed}"
     raw.parent.mkdir(parents=True, exist_ok=True)
@@ -392,19 +517,17 @@ def tabulate():
             ts = _read_csv(d / "timeseries.csv")
             last = ts["t_s"] >= ts["t_s"][-1] - 0.1
             row["u_end_m_s"] = float(np.nanmean(ts["u0_m_s"][last]))
-            row["h_end_m"] = float(np.nanmean(ts["h0_m"][last]))
+            row["h_end_m"] = float(np.nanmean(station_depths(ts, 0, s["params"]["d_mean_m"])[1][last]))
             row["stopped"] = bool(row["u_end_m_s"] < 0.1 * math.sqrt(9.81 * 1e-3))
             hs_rows.append(row)
         elif s["mode"] == "avalanche":
             ts = _read_csv(d / "timeseries.csv")
             for j in range(len(st)):
-                hj = np.nan_to_num(ts[f"h{j}_m"])
-                hm = running_mean(ts["t_s"], hj, 0.05)
-                row[f"st{j}_h_max_m"] = float(hm.max())
-                row[f"st{j}_t_h_max_s"] = float(ts["t_s"][np.argmax(hm)])
+                # depths from the grain content (h_max_content: the wall heights are these)
+                row[f"st{j}_h_max_m"], row[f"st{j}_t_h_max_s"], _ = h_max_content(d, j)
                 # the deposit at the end (mean over the last 0.1 s): h_stop(θ) where ū has fallen to ~0
                 last = ts["t_s"] >= ts["t_s"][-1] - 0.1
-                row[f"st{j}_h_end_m"] = float(np.nanmean(ts[f"h{j}_m"][last]))
+                row[f"st{j}_h_end_m"] = float(np.nanmean(station_depths(ts, j, s["params"]["d_mean_m"])[1][last]))
                 uu = ts[f"u{j}_m_s"][last]
                 row[f"st{j}_u_end_m_s"] = float(np.nanmean(uu)) if np.any(np.isfinite(uu)) else math.nan
             av_rows.append(row)
@@ -590,11 +713,17 @@ def main(argv=None):
     ap.add_argument("--rebore", action="store_true",
                     help="re-measure the bore of the avalanche wall runs of regimes/ from backwater_t.csv and take "
                          "their inflow from the no-wall twin at x0 (rewrites summary.json, backwater.csv)")
+    ap.add_argument("--rederive-depths", action="store_true",
+                    help="rewrite the runs present to the content depth convention (issue 12: a<j>_m, h<j>_m = a/phi "
+                         "or a/phi_ref; idempotent, also on runs of the old code) and rewrite the tables")
     ap.add_argument("--markdown", action="store_true", help="print the key numbers as markdown tables")
     ap.add_argument("--docs", action="store_true", help="write those tables into docs/dem.md (between its markers)")
     a = ap.parse_args(argv)
     if a.jobs < 1:
         ap.error(f"--jobs: must be >= 1 (got {a.jobs})")
+    if a.rederive_depths:
+        rederive_depths()
+        return
     if a.rebore:
         rebore()
         return
