@@ -66,9 +66,6 @@ _SCHEMA = {
     "output": {"snapshot": (bool, True), "gif": (bool, False), "gif_frames": (int, 60), "save_state": (bool, True)},
 }
 _MODES = ("periodic", "avalanche", "recirculating")
-# 2D area fraction of the settled reservoir pile, for its fill level in the recirculating mode (_reinject):
-# the slowest steady flows are the densest packings measured, φ = (2/3) φ_2D = 0.54 at 16° (steady.csv)
-PHI_2D_FILL = 0.81
 
 
 def parse_case(data: dict, source: str | None = None) -> dict:
@@ -354,8 +351,11 @@ def run_case(case: dict, out_dir, progress: bool = True, gif: bool | None = None
     # ---------------------------------------------------------------- outputs
     # station depths from the grain content (dem.observe, dem.regime.content_depths): h = a/φ where the sample
     # is dense, else a/φ_ref, φ_ref = the median φ of the station's dense samples thicker than 2 d
+    # (of a and φ as written, 7 digits: the file re-derives its own h<j>_m exactly, make.py --rederive-depths)
     phi_refs = []
     for j in range(len(stations)):
+        for r in rows:
+            r[f"a{j}_m"], r[f"phi{j}"] = float(_fmt(r[f"a{j}_m"])), float(_fmt(r[f"phi{j}"]))
         hj, pr = content_depths([r[f"a{j}_m"] for r in rows], [r[f"phi{j}"] for r in rows], d0)
         phi_refs.append(pr)
         for r, h in zip(rows, hj):
@@ -469,30 +469,29 @@ def _above_basal(s, frozen_force, xw, Lx, x_rel, top, fs, H):
 def _reinject(s: System, idx, rng, y_bed):
     """Recirculating mode: grains leaving downstream re-enter the reservoir from above, at rest.
 
-    Each goes to a random column of the reservoir, 1.5 d above that column's *settled* fill level: the grain area
-    within 2.5 d of the column over the window's width and the packing PHI_2D_FILL, from the bed. The level is a content,
-    not the highest grain, so grains re-injected a moment ago and still falling do not lift the next ones
-    (the highest-grain rule ratcheted them up until they fell from too high: the 900 d run failed at
-    t = 1.92 s with overlaps, docs/dem.md)."""
+    Each goes to a random column of the reservoir and is set down 0.2 d above the grains beneath it: the lowest
+    height at which it touches none of the grains it overlaps horizontally, plus the gap. The rule is local,
+    so grains re-injected a moment ago and still falling elsewhere do not lift the next ones (the old rule,
+    1.5 d above the reservoir's highest grain, ratcheted up until grains fell from too high: the 900 d run
+    failed at t = 1.92 s), and it never places a grain inside a pile looser than assumed (a level from the
+    grain content and a packing did: it failed at 0.62 s, at the first re-injection)."""
     x0, x1 = s.reservoir
     d0 = s.params.d_mean_m
     pitch = 1.2 * d0 * 1.1
     ncol = max(int((x1 - x0) / pitch) - 1, 1)
-    xc = x0 + (np.arange(ncol) + 1) * pitch
-    inres = (s.kind == MOBILE) & (s.x > x0) & (s.x < x1)
-    xg, ag = s.x[inres], np.pi * s.r[inres] ** 2
-    # the level over a 5 d window around each column (a column one grain wide aliases with the lattice fill)
-    lo, hi = np.maximum(xc - 2.5 * d0, x0), np.minimum(xc + 2.5 * d0, x1)
-    order = np.argsort(xg)
-    cum = np.concatenate(([0.0], np.cumsum(ag[order])))
-    area = cum[np.searchsorted(xg[order], hi)] - cum[np.searchsorted(xg[order], lo)]
-    level = y_bed + area / ((hi - lo) * PHI_2D_FILL)
     cols = rng.permutation(ncol)
     for q, i in enumerate(idx):
-        c = cols[q % ncol]
-        s.x[i] = xc[c]
-        s.y[i] = level[c] + 1.5 * d0 * (1 + q // ncol)
+        xi = x0 + (cols[q % ncol] + 1) * pitch
+        s.x[i] = xi
         s.vx[i] = s.vy[i] = s.w[i] = 0.0
+        near = (s.kind == MOBILE) & (np.abs(s.x - xi) < s.r + s.r[i])
+        near[i] = False
+        if np.any(near):
+            reach = s.r[near] + s.r[i]
+            top = float(np.max(s.y[near] + np.sqrt(reach ** 2 - (s.x[near] - xi) ** 2)))
+        else:
+            top = y_bed + s.r[i]
+        s.y[i] = max(top, y_bed + s.r[i]) + 0.2 * d0
     s.n_reinjected = getattr(s, "n_reinjected", 0) + len(idx)
     s.invalidate()
 

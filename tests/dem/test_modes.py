@@ -53,10 +53,11 @@ def test_snapshot_of_an_emptied_domain(tmp_path):
     assert (tmp_path / "empty.png").stat().st_size > 0
 
 
-def test_reinjection_lands_on_the_settled_pile_not_on_falling_grains():
-    # the recirculating mode re-injects leaving grains 1.5 d above the reservoir's fill level; grains injected a
-    # moment ago and still in the air must not lift the next ones (the highest-grain rule stacked each batch
-    # 1.5 d above the last: the 900 d run failed at t = 1.92 s, grains dropped from ever higher)
+def test_reinjection_lands_on_the_pile_without_overlap_and_without_ratchet():
+    # the recirculating mode re-injects leaving grains just above the grains beneath them: never inside the pile
+    # (a level from the content and an assumed packing put grains inside the loose pile: overlap, the 900 d run
+    # failed at 0.62 s), and grains injected a moment ago, still in the air, lift only their own column (the
+    # highest-grain rule stacked each batch 1.5 d above the last: it failed at 1.92 s)
     from dem.build import reservoir_chute
     from dem.case import _reinject
     from dem.system import MOBILE
@@ -65,12 +66,17 @@ def test_reinjection_lands_on_the_settled_pile_not_on_falling_grains():
     d0 = s.params.d_mean_m
     y_bed = float(np.max(s.y[s.kind != MOBILE]))
     mob = np.nonzero(s.kind == MOBILE)[0]
-    top = float(np.max(s.y[mob] + s.r[mob]))  # the (unsettled, looser than PHI_2D_FILL) lattice's top
+    top = float(np.max(s.y[mob] + s.r[mob]))  # the lattice fill's top
     rng = np.random.default_rng(0)
     for k in range(40):  # 40 batches of one grain each, no time step in between (all still airborne)
         _reinject(s, mob[k:k + 1], rng, y_bed)
-    y_new = s.y[mob[:40]]
-    # 40 grains over 13 columns and 5 d windows: each window gains ≤ ~12 grains, ≤ 2 d of level; the old rule
+        i = mob[k]
+        others = np.nonzero(s.kind == MOBILE)[0]
+        others = others[others != i]
+        gap = np.hypot(s.x[others] - s.x[i], s.y[others] - s.y[i]) - s.r[others] - s.r[i]
+        assert 0.0 < gap.min() <= 0.2 * d0 + 1e-12, gap.min() / d0  # touches nothing, set down (observed >= 0.17 d)
+    _reinject(s, mob[40:46], rng, y_bed)  # a batch of six at once, in six columns
+    y_new = s.y[mob[:46]]
+    # 46 grains over 13 columns (<= 6 in one column after the others were taken away from beneath): the old rule
     # put the 40th grain 60 d above the pile
-    assert y_new.max() < top + (1.5 + 2.0) * d0, (y_new.max() - top) / d0
-    assert y_new.min() > y_bed + 5 * d0  # on the pile, not in it
+    assert y_new.max() < top + 8 * d0, (y_new.max() - top) / d0
