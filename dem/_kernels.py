@@ -115,63 +115,93 @@ def build_pairs(px, py, r, kind, Lx, skin, old_start, old_j, old_hist):
     for c in range(ncell):
         ccount[c + 1] += ccount[c]
     cfill = ccount[:-1].copy()
-    cells = np.empty(max(nact, 1), dtype=np.int64)
+    cells = np.empty(max(nact, 1), dtype=np.uint32)
     for i in range(n):
         c = cell_of[i]
         if c >= 0:
             cells[cfill[c]] = i
             cfill[c] += 1
-    # two passes: count, then fill
-    counts = np.zeros(n, dtype=np.int64)
-    for p in range(2):
-        if p == 1:
-            for i in range(n):
-                start[i + 1] = start[i] + counts[i]
-            m = start[n]
-            nj = np.empty(m, dtype=np.int64)
-            shift = np.empty(m, dtype=np.int8)
-            fill = start[:-1].copy()
-        for i in range(n):
-            c = cell_of[i]
-            if c < 0:
+    # one pass: the pairs of grain i come out contiguous (the outer loop runs over i), into buffers that
+    # grow by doubling. The traversal fixes the order of every grain's pairs, hence of the force sums: do
+    # not change it: the rows of cells y-1, y, y+1, in each row the cells x-1, x, x+1, in a cell the grains
+    # by index. A row's three cells, unless it wraps around the period, are adjacent in `cells`: one loop.
+    # The test is branch-free (every candidate is stored, the count advances when it is a pair).
+    cap = 4 * nact + 16
+    nj = np.empty(cap, dtype=np.int64)
+    shift = np.empty(cap, dtype=np.int8)
+    m = 0
+    for i in range(n):
+        c = cell_of[i]
+        if c < 0:
+            start[i + 1] = m
+            continue
+        fi = kind[i] == FROZEN
+        pxi = px[i]
+        pyi = py[i]
+        ri = r[i]
+        cx = c % ncx
+        cy = c // ncx
+        for ddy in range(-1, 2):
+            yy = cy + ddy
+            if yy < 0 or yy >= ncy:
                 continue
-            cx = c % ncx
-            cy = c // ncx
-            for ddy in range(-1, 2):
-                yy = cy + ddy
-                if yy < 0 or yy >= ncy:
+            row = yy * ncx
+            if cx >= 1 and cx + 1 < ncx:
+                # x-1, x, x+1 in one run, no shift
+                q0 = ccount[row + cx - 1]
+                q1 = ccount[row + cx + 2]
+                if m + (q1 - q0) > cap:
+                    cap = 2 * cap + (q1 - q0)
+                    nj2 = np.empty(cap, dtype=np.int64)
+                    nj2[:m] = nj[:m]
+                    nj = nj2
+                    sh2 = np.empty(cap, dtype=np.int8)
+                    sh2[:m] = shift[:m]
+                    shift = sh2
+                for q in range(q0, q1):
+                    j = cells[q]
+                    dx = pxi - px[j] - 0 * Lx
+                    dy = pyi - py[j]
+                    rc = ri + r[j] + skin
+                    nj[m] = j
+                    shift[m] = 0
+                    m += (j > i) & (not (fi and kind[j] == FROZEN)) & (dx * dx + dy * dy < rc * rc)
+                continue
+            for ddx in range(-1, 2):
+                xx = cx + ddx
+                sh = 0
+                if Lx > 0.0:
+                    if xx < 0:
+                        xx += ncx
+                        sh = -1
+                    elif xx >= ncx:
+                        xx -= ncx
+                        sh = 1
+                elif xx < 0 or xx >= ncx:
                     continue
-                for ddx in range(-1, 2):
-                    xx = cx + ddx
-                    sh = 0
-                    if Lx > 0.0:
-                        if xx < 0:
-                            xx += ncx
-                            sh = -1
-                        elif xx >= ncx:
-                            xx -= ncx
-                            sh = 1
-                    elif xx < 0 or xx >= ncx:
-                        continue
-                    cc = yy * ncx + xx
-                    for q in range(ccount[cc], ccount[cc + 1]):
-                        j = cells[q]
-                        if j <= i:
-                            continue
-                        if kind[i] == FROZEN and kind[j] == FROZEN:
-                            continue
-                        dx = px[i] - px[j] - sh * Lx
-                        dy = py[i] - py[j]
-                        rc = r[i] + r[j] + skin
-                        if dx * dx + dy * dy < rc * rc:
-                            if p == 0:
-                                counts[i] += 1
-                            else:
-                                k = fill[i]
-                                nj[k] = j
-                                shift[k] = -sh  # so that dx = px[i] - px[j] + shift*Lx
-                                fill[i] += 1
-    hist = np.zeros(start[n])
+                cc = row + xx
+                q0 = ccount[cc]
+                q1 = ccount[cc + 1]
+                if m + (q1 - q0) > cap:
+                    cap = 2 * cap + (q1 - q0)
+                    nj2 = np.empty(cap, dtype=np.int64)
+                    nj2[:m] = nj[:m]
+                    nj = nj2
+                    sh2 = np.empty(cap, dtype=np.int8)
+                    sh2[:m] = shift[:m]
+                    shift = sh2
+                for q in range(q0, q1):
+                    j = cells[q]
+                    dx = pxi - px[j] - sh * Lx
+                    dy = pyi - py[j]
+                    rc = ri + r[j] + skin
+                    nj[m] = j
+                    shift[m] = -sh  # so that dx = px[i] - px[j] + shift*Lx
+                    m += (j > i) & (not (fi and kind[j] == FROZEN)) & (dx * dx + dy * dy < rc * rc)
+        start[i + 1] = m
+    nj = nj[:m].copy()
+    shift = shift[:m].copy()
+    hist = np.zeros(m)
     nold = old_start.shape[0] - 1
     if nold == n:
         for i in range(n):
