@@ -232,11 +232,12 @@ def rederive_run(run_dir: Path) -> dict | None:
             h = np.array([float(r[col[f"h{j}_m"]]) for r in rows])
             phi = np.array([float(r[col[f"phi{j}"]]) for r in rows])
             a = np.where(np.isfinite(phi), np.nan_to_num(h) * np.nan_to_num(phi), 0.0)
+            a = np.array([float(_fmt7(v)) for v in a])  # as written: the file re-derives its own h exactly
             hn, pr = content_depths(a, phi, d)
             dense = np.isfinite(phi) & (phi >= PHI_DENSE_MIN)  # their h is a/φ: kept as printed
             series[j] = (a, hn, dense)
             phi_refs.append(pr)
-            moved = ~dense & (a > 0)
+            moved = ~dense & ~((hn == 0) & (np.nan_to_num(h) == 0))
             changed[f"h{j}_m"] = {"phi_ref": pr, "n_samples_changed": int(moved.sum()),
                                   "old_max_m": float(np.nanmax(h)), "new_max_m": float(np.nanmax(hn))}
         for k in keys:
@@ -251,7 +252,7 @@ def rederive_run(run_dir: Path) -> dict | None:
                 if k.startswith("h") and k.endswith("_m") and k[1:-2].isdigit():
                     a, hn, dense = series[int(k[1:-2])]
                     new_rows[i].append(_fmt7(float(a[i])))
-                    new_rows[i].append(v if (dense[i] or not a[i] > 0) else _fmt7(float(hn[i])))
+                    new_rows[i].append(v if dense[i] else _fmt7(float(hn[i])))
                 else:
                     new_rows[i].append(v)
         tsp.write_text("\n".join([",".join(new_keys)] + [",".join(r) for r in new_rows]) + "\n")
@@ -267,7 +268,8 @@ def rederive_run(run_dir: Path) -> dict | None:
         h, phi = st.get("h_m"), st.get("phi")
         a = h * phi if (h is not None and phi is not None and h > 0) else 0.0
         pr = phi_refs[j] if j < len(phi_refs) else math.nan
-        hn = float(depth_from_content(a, math.nan if phi is None else phi, pr))
+        dense = phi is not None and phi >= PHI_DENSE_MIN  # h = a/φ already: kept exactly
+        hn = h if dense else float(depth_from_content(a, math.nan if phi is None else phi, pr))
         st["a_m"], st["phi_ref"] = a, pr
         if h is not None and hn != h:
             st_changed.append({"station": j, "h_old_m": h, "h_m": hn})
@@ -287,13 +289,14 @@ def _fmt7(v):
     return "nan" if not math.isfinite(v) else f"{v:.7g}"
 
 
-def rederive_depths(roots=None, log=print):
+def rederive_depths(roots=None, log=print, skip=()):
     """rederive_run on every run under this directory (top level, regimes/, calib/runs/), then the wall runs whose
     H = k h_max came from a twin get the twin's h_max by the content rule beside theirs (``depth_rederived.
     twin_h_max_m``, ``wall_height_now_d``: equal to H when the command reproduces the run), the avalanche wall
     runs of regimes/ their inflow again (finish_regime), and the tables are rewritten. Idempotent."""
     roots = [HERE, REGIME_DIR, HERE / "calib" / "runs"] if roots is None else roots
-    dirs = [d for r in roots for d in sorted(Path(r).glob("*_s*")) if (d / "summary.json").exists()]
+    dirs = [d for r in roots for d in sorted(Path(r).glob("*_s*")) if (d / "summary.json").exists()
+            and d.name not in skip]
     for d in dirs:
         ch = rederive_run(d)
         if ch:
@@ -716,13 +719,16 @@ def main(argv=None):
     ap.add_argument("--rederive-depths", action="store_true",
                     help="rewrite the runs present to the content depth convention (issue 12: a<j>_m, h<j>_m = a/phi "
                          "or a/phi_ref; idempotent, also on runs of the old code) and rewrite the tables")
+    ap.add_argument("--skip", nargs="+", default=None,
+                    help="with --rederive-depths: leave these run directories (names) alone (e.g. a twin that a "
+                         "campaign of the old code still reads)")
     ap.add_argument("--markdown", action="store_true", help="print the key numbers as markdown tables")
     ap.add_argument("--docs", action="store_true", help="write those tables into docs/dem.md (between its markers)")
     a = ap.parse_args(argv)
     if a.jobs < 1:
         ap.error(f"--jobs: must be >= 1 (got {a.jobs})")
     if a.rederive_depths:
-        rederive_depths()
+        rederive_depths(skip=a.skip or ())
         return
     if a.rebore:
         rebore()

@@ -7,8 +7,8 @@ flows at θ0 for --spin-s seconds, then the slope decreases at --rate °/s (grav
 until the layer stops: the mean velocity of the grains stays below --v-stop (m/s) for 0.1 s. θ_stop is the slope at
 the first sample of that stop. A decreasing ramp lags the quasi-static arrest: the layer needs a time to stop, so
 θ_stop is biased low by about rate × (stopping time); the row records the rate, and calib/README.md the bias
-measured with two rates. h is the layer's depth from the bed (grain area per length / φ_2D of the body, as
-dem.observe.Station) at the stop.
+measured with two rates. h is the layer's depth from the bed at the stop, from its grain content as every DEM
+depth (dem.observe.Station, dem.regime.content_depths: a/φ of the body where φ >= 0.3, else a/φ_ref).
 
 Appends one row to cases/reference/dem/calib/hstop.csv (h_m, theta_stop_deg, ...), and writes the ramp
 ū(θ) to calib/ramps/<tag>.csv.
@@ -31,6 +31,7 @@ sys.path.insert(0, str(ROOT))
 from dem import build  # noqa: E402
 from dem.observe import Station  # noqa: E402
 from dem.params import DEFAULT  # noqa: E402
+from dem.regime import content_depths  # noqa: E402
 from dem.system import MOBILE  # noqa: E402
 
 COLS = ("h_m", "theta_stop_deg", "rate_deg_s", "n_mobile", "length_d", "seed", "theta0_deg", "phi", "t_stop_s",
@@ -70,6 +71,7 @@ def main(argv=None):
     below = 0.0
     t_stop = None
     h_stop = phi_stop = math.nan
+    i_stop = None
     while True:
         s.step(nchunk)
         t = s.t
@@ -80,19 +82,24 @@ def main(argv=None):
         ubar = float(np.sum(s.m[mob] * s.vx[mob]) / np.sum(s.m[mob]))
         st.reset()
         r = st.sample(s)
-        rows.append((t, theta, ubar, r["h_m"], r["phi"]))
+        rows.append((t, theta, ubar, r["a_m"], r["phi"]))
         if t > a.spin_s and abs(ubar) < a.v_stop:
             if below == 0.0:
-                t_first, th_first, h_first, phi_first = t, theta, r["h_m"], r["phi"]
+                i_first = len(rows) - 1
             below += 0.002
             if below >= 0.1:
-                t_stop, th_stop, h_stop, phi_stop = t_first, th_first, h_first, phi_first
+                i_stop = i_first
                 break
         else:
             below = 0.0
         if theta <= a.theta_end:
             break
     wall = time.perf_counter() - t0
+    # depths from the grain content, with the series' reference packing (as dem.case's time series)
+    h_all, _ = content_depths([q[3] for q in rows], [q[4] for q in rows], d0)
+    rows = [(q[0], q[1], q[2], float(h), q[4]) for q, h in zip(rows, h_all)]
+    if i_stop is not None:
+        t_stop, th_stop, _, h_stop, phi_stop = rows[i_stop]
     tag = a.tag or f"n{a.n_mobile}_L{a.length_d:g}_s{a.seed}_r{a.rate:g}"
     (HERE / "ramps").mkdir(exist_ok=True)
     with open(HERE / "ramps" / f"{tag}.csv", "w") as f:
