@@ -51,3 +51,11 @@ def test_chains_run_in_worker_processes_and_a_failure_ends_only_its_chain(monkey
     assert [r["status"] for r in rows] == ["ok", "failed"]
     assert rows[0]["runs"] == "paper_avalanche_18_s1 paper_avalanche_18_wall_s1"
     assert "paper_avalanche_22 s1: boom" in rows[1]["error"] and rows[1]["runs"] == ""
+
+
+def test_runs_name_seed_picks_that_seed_only(monkeypatch):
+    mk = _make()
+    calls = []
+    monkeypatch.setattr(mk, "run_one", lambda n, s, log, redo=False, retabulate=True: calls.append((n, s)))
+    mk.main(["--seeds", "1", "2", "--runs", "paper_avalanche_18:2", "paper_steady_24_wall"])
+    assert calls == [("paper_avalanche_18", 2), ("paper_steady_24_wall", 1), ("paper_steady_24_wall", 2)]

@@ -702,7 +702,8 @@ def main(argv=None):
                     help="steady wall avalanche avalanche_wall (default), wall_long (500 d chutes), and optionally hstop (coarse h_stop probes; "
                          "issue 6's arrest ramps in calib/ measure h_stop better)")
     ap.add_argument("--runs", nargs="+", default=None,
-                    help="run these cases (names of any group) in this order instead of --groups")
+                    help="run these cases (names of any group) in this order instead of --groups; NAME:SEED runs "
+                         "that seed only")
     ap.add_argument("--hstop-seeds", type=int, nargs="+", default=[1], help="seeds of the h_stop probes")
     ap.add_argument("--jobs", type=int, default=1,
                     help="simulations at once, one per core (local processes, wallforce.sweep.execute); a wall run "
@@ -758,14 +759,24 @@ def main(argv=None):
         return
     g = _groups()
     if a.runs:
+        # NAME (every --seeds) or NAME:SEED (that seed only), in this order
         known = {n for names in g.values() for n in names}
-        bad = [n for n in a.runs if n not in known]
+        spec = [(r.partition(":")[0], r.partition(":")[2]) for r in a.runs]
+        bad = [n for n, _ in spec if n not in known]
         if bad:
             ap.error(f"--runs: unknown case(s) {', '.join(bad)} (see the groups of make.py)")
-        g = {"runs": a.runs}
-        a.groups = ["runs"]
-    runs = [(name, seed) for seed in a.seeds for grp in a.groups
-            if not (grp == "hstop" and seed not in a.hstop_seeds) for name in g[grp]]
+        if any(sd and not sd.isdigit() for _, sd in spec):
+            ap.error("--runs: NAME:SEED needs an integer seed")
+        runs = []
+        for k, seed in enumerate(a.seeds):  # seed by seed, as the groups; a NAME:SEED once, in the first pass
+            for n, sd in spec:
+                if not sd:
+                    runs.append((n, seed))
+                elif k == 0:
+                    runs.append((n, int(sd)))
+    else:
+        runs = [(name, seed) for seed in a.seeds for grp in a.groups
+                if not (grp == "hstop" and seed not in a.hstop_seeds) for name in g[grp]]
     if a.jobs == 1 and not a.scheduler:
         for name, seed in runs:  # in order, in this process
             try:
