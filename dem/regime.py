@@ -9,6 +9,9 @@ Conventions (docs/dem.md, "Regime measurements")
   Depth h = a/φ with φ the station's bulk packing (core strips [0.2 h, 0.8 h] of its time-averaged profile,
   :class:`dem.observe.Station`) where that is dense (φ >= ``PHI_DENSE_MIN`` = 0.3), else a/φ_in (the inflow's
   φ): a dilute cloud of saltating grains gets the depth of its grains packed like the flow, not metres.
+  The rule (:func:`depth_from_content`) is the one for every DEM depth: :class:`dem.observe.Station` and the
+  time series (timeseries.csv a<j>_m, h<j>_m) use it with φ_ref = the station's reference packing
+  (:func:`reference_packing`) instead of φ_in; :func:`station_series` reads a series of either convention.
 * Mass per unit width (kg/m) = Σ m_i / d (the layer's thickness, as the forces: force / d).
 * Discharge q (m²/s) = the grains' 3D-equivalent volume crossing a line per unit width and time = φ h ū; the
   mass discharge is ρ_p q. Over the crest it is counted exactly: the net number of grain centres crossing
