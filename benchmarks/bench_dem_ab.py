@@ -1,9 +1,10 @@
 """A/B of the DEM kernel (dem/_kernels.py) against the frozen reference copy, in one process (not a test).
 
-    python benchmarks/bench_dem_ab.py [--rounds 7] [--steps 20000] [--no-identity]
+    python benchmarks/bench_dem_ab.py [--rounds 7] [--steps 20000] [--no-identity] [--ref KERNEL_FILE]
 
 The reference is benchmarks/_dem_kernels_ref.py, the kernel as it was at commit 878bb9f (before issue 12
-item 5); System drives either through dem.system.K (swapped while a reference system steps).
+item 5), or --ref another copy of dem/_kernels.py (e.g. the previous version, to A/B one change); System
+drives either through dem.system.K (swapped while a reference system steps).
 
 1. Bit identity: the same system is built twice and stepped in chunks, one copy by each kernel; after every
    chunk x, y, vx, vy, w, the segment / group / per-frozen-grain forces of the chunk, n_contacts, max_overlap
@@ -37,8 +38,8 @@ from dem.build import open_gate, periodic_chute, reservoir_chute
 HERE = Path(__file__).resolve().parent
 
 
-def _load_ref():
-    spec = importlib.util.spec_from_file_location("_dem_kernels_ref", HERE / "_dem_kernels_ref.py")
+def _load_ref(path=HERE / "_dem_kernels_ref.py"):
+    spec = importlib.util.spec_from_file_location("_dem_kernels_ref", path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules["_dem_kernels_ref"] = mod
     spec.loader.exec_module(mod)
@@ -149,7 +150,11 @@ def main(argv=None):
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--no-identity", action="store_true")
+    ap.add_argument("--ref", help="another kernel file to compare with (default: the frozen 878bb9f copy)")
     a = ap.parse_args(argv)
+    if a.ref:
+        global K_REF
+        K_REF = _load_ref(Path(a.ref))
     t0 = time.time()
     load0 = os.getloadavg()
     if not a.no_identity:

@@ -442,8 +442,7 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
             nx = dx * inv
             ny = dy * inv
             delta = rs[k] - dist
-            if delta > maxov:
-                maxov = delta
+            maxov = delta if delta > maxov else maxov
             eta = eta_p[k]
             rvx = vx[i] - vx[j]
             rvy = vy[i] - vy[j]
@@ -455,9 +454,12 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
             xi = hist[k] + vt * dt
             ft = -kt * xi
             fmax = mu * kn * delta
-            if abs(ft) > fmax:
-                ft = math.copysign(fmax, ft)
-                xi = -ft / kt
+            # Coulomb cap (sliding), as selects: the same values without an unpredictable branch
+            slide = abs(ft) > fmax
+            ftc = math.copysign(fmax, ft)
+            xic = -ftc / kt if kt > 0.0 else 0.0
+            ft = ftc if slide else ft
+            xi = xic if slide else xi
             hist[k] = xi
             Fx = fn * nx - ft * ny
             Fy = fn * ny + ft * nx
