@@ -38,6 +38,12 @@ MOBILE = 0
 FROZEN = 1
 REMOVED = 2
 
+# The contact loop runs over an inner list, the neighbour-list pairs within r_i + r_j + MINOR_SKIN * skin,
+# rebuilt (a filter of the list, in its order) whenever a grain has moved MINOR_SKIN * skin / 2 since; the
+# neighbour list itself (its cells, its order, the periodic wrap of x) is rebuilt exactly as before, at skin/2.
+# Tuned by benchmarks/bench_dem_ab.py (issue 12 item 5).
+MINOR_SKIN = 0.1
+
 # status codes of advance()
 OK = 0
 ERR_OVERLAP = 1
@@ -351,6 +357,45 @@ def _seg_table(sstart):
 
 
 @njit(cache=True)
+def _minor_table(px, py, Mpi, Mpj, MsLx, Mrs, Meta, Mfz, hist, skin_m, mk, pi, pj, sLx, rs, rs2, eta_p, fz, mh):
+    """The inner list: the pairs of the neighbour list (the major table) closer than r_i + r_j + skin_m now,
+    in list order (a subsequence: the force sums keep their order), with their constants and histories;
+    mk maps them back into the list. A pair left out is out of contact until the inner list is rebuilt
+    (every grain stays within skin_m/2 of where it is now), so its history is 0 from now on, as the check
+    of the next step would make it. Returns the number of inner pairs."""
+    q = 0
+    for k in range(Mpi.shape[0]):
+        i = Mpi[k]
+        j = Mpj[k]
+        dx = px[i] - px[j] + MsLx[k]
+        dy = py[i] - py[j]
+        rc = Mrs[k] + skin_m
+        hk = hist[k]
+        if dx * dx + dy * dy < rc * rc:
+            mk[q] = k
+            pi[q] = i
+            pj[q] = j
+            sLx[q] = MsLx[k]
+            s = Mrs[k]
+            rs[q] = s
+            rs2[q] = s * s
+            eta_p[q] = Meta[k]
+            fz[q] = Mfz[k]
+            mh[q] = hk
+            q += 1
+        elif hk != 0.0:
+            hist[k] = 0.0
+    return q
+
+
+@njit(cache=True)
+def _scatter(hist, mk, mh, nm):
+    """The inner list's histories back into the neighbour list's."""
+    for q in range(nm):
+        hist[mk[q]] = mh[q]
+
+
+@njit(cache=True)
 def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, wgroup,
             seg, seg_active, seg_mu,
             start, nj, shift, hist, sstart, sl, shist,
@@ -367,27 +412,55 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
     info[4]: contacts (last step).
     Returns the (possibly rebuilt) lists.
 
-    The grain-grain contacts are done in two passes over the flat pair table (_pair_table): the
-    distance test of every pair (no branch: the pairs in contact are gathered in list order), then the
-    contact law on the gathered pairs, in the same order as one pass over the list, so every force
-    is summed in the same order with the same operations as before (bit for bit).
+    Bit for bit the kernel of commit 878bb9f (benchmarks/_dem_kernels_ref.py, which made the reference
+    runs; tests/dem/test_kernel_pin.py, benchmarks/bench_dem_ab.py): every force is summed in the same
+    order with the same floating-point operations. The grain-grain contacts run over a flat table of the
+    inner list (_pair_table, _minor_table: the neighbour-list pairs within r_i + r_j + MINOR_SKIN·skin, in
+    list order, with r_i + r_j, its square, shift·Lx, the dashpot η and the frozen/group code computed at
+    the rebuild by the expressions the loop used to evaluate) in two passes: the distance test of every
+    pair (branch-free, the pairs in contact gathered in list order), then the contact law on them. The
+    neighbour list is rebuilt (cells, order, periodic wrap of x) at the same steps as before: a grain
+    moved skin/2 since the last rebuild; the inner list when one moved MINOR_SKIN·skin/2.
     """
     n = px.shape[0]
     half_skin2 = 0.25 * skin * skin
     skin2 = skin * skin
+    skin_m = MINOR_SKIN * skin
+    half_m2 = 0.25 * skin_m * skin_m
     need = False
     maxov = info[2]
-    pi, pj, sLx, rs, rs2, eta_p, fz = _pair_table(start, nj, shift, r, inv_m, kind, wgroup, Lx, kn, ce)
-    npair = pi.shape[0]
-    cont = np.empty(npair, np.uint32)
-    cdx = np.empty(npair)
-    cdy = np.empty(npair)
-    cd2 = np.empty(npair)
+    if nsteps <= 0:
+        info[2] = maxov
+        info[3] = nsteps
+        return start, nj, shift, hist, sstart, sl, shist
+    Mpi, Mpj, MsLx, Mrs, Mrs2, Meta, Mfz = _pair_table(start, nj, shift, r, inv_m, kind, wgroup, Lx, kn, ce)
+    cap = Mpi.shape[0]
+    mk = np.empty(cap, np.uint32)
+    pi = np.empty(cap, np.uint32)
+    pj = np.empty(cap, np.uint32)
+    sLx = np.empty(cap)
+    rs = np.empty(cap)
+    rs2 = np.empty(cap)
+    eta_p = np.empty(cap)
+    fz = np.empty(cap, np.int8)
+    mh = np.empty(cap)
+    cont = np.empty(cap, np.uint32)
+    cdx = np.empty(cap)
+    cdy = np.empty(cap)
+    cd2 = np.empty(cap)
+    mx0 = np.empty(n)
+    my0 = np.empty(n)
+    npair = _minor_table(px, py, Mpi, Mpj, MsLx, Mrs, Meta, Mfz, hist, skin_m, mk, pi, pj, sLx, rs, rs2, eta_p,
+                         fz, mh)
+    mx0[:] = px
+    my0[:] = py
+    need_m = False
     si = _seg_table(sstart)
     slu = sl.astype(np.uint32)
     nsp = si.shape[0]
     for step in range(nsteps):
         if need or (rebuild_every > 0 and step % rebuild_every == 0):
+            _scatter(hist, mk, mh, npair)
             start, nj, shift, hist, sstart, sl, shist, st = _rebuild(
                 px, py, r, kind, Lx, skin, seg, seg_active, start, nj, hist, sstart, sl, shist, x0, y0,
                 reset_hist_on_rebuild)
@@ -397,16 +470,34 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
                 return start, nj, shift, hist, sstart, sl, shist
             info[1] += 1
             need = False
-            pi, pj, sLx, rs, rs2, eta_p, fz = _pair_table(start, nj, shift, r, inv_m, kind, wgroup, Lx, kn, ce)
-            npair = pi.shape[0]
-            if cont.shape[0] < npair:
-                cont = np.empty(npair, np.uint32)
-                cdx = np.empty(npair)
-                cdy = np.empty(npair)
-                cd2 = np.empty(npair)
+            Mpi, Mpj, MsLx, Mrs, Mrs2, Meta, Mfz = _pair_table(start, nj, shift, r, inv_m, kind, wgroup, Lx, kn, ce)
+            if cap < Mpi.shape[0]:
+                cap = 2 * Mpi.shape[0]
+                mk = np.empty(cap, np.uint32)
+                pi = np.empty(cap, np.uint32)
+                pj = np.empty(cap, np.uint32)
+                sLx = np.empty(cap)
+                rs = np.empty(cap)
+                rs2 = np.empty(cap)
+                eta_p = np.empty(cap)
+                fz = np.empty(cap, np.int8)
+                mh = np.empty(cap)
+                cont = np.empty(cap, np.uint32)
+                cdx = np.empty(cap)
+                cdy = np.empty(cap)
+                cd2 = np.empty(cap)
+            need_m = True
             si = _seg_table(sstart)
             slu = sl.astype(np.uint32)
             nsp = si.shape[0]
+        elif need_m:
+            _scatter(hist, mk, mh, npair)
+        if need_m:
+            npair = _minor_table(px, py, Mpi, Mpj, MsLx, Mrs, Meta, Mfz, hist, skin_m, mk, pi, pj, sLx, rs, rs2,
+                                 eta_p, fz, mh)
+            mx0[:] = px
+            my0[:] = py
+            need_m = False
         for i in range(n):
             fx[i] = m[i] * gx
             fy[i] = m[i] * gy
@@ -424,8 +515,8 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
             cdy[nc] = dy
             cd2[nc] = d2
             inc = not (d2 >= rs2[k])
-            hk = hist[k]
-            hist[k] = hk if (inc or hk == 0.0) else 0.0
+            hk = mh[k]
+            mh[k] = hk if (inc or hk == 0.0) else 0.0
             nc += inc
         ncont = nc
         # pass 2: the contact law, in list order
@@ -451,7 +542,7 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
             fn = kn * delta - eta * vn
             if clip and fn < 0.0:
                 fn = 0.0
-            xi = hist[k] + vt * dt
+            xi = mh[k] + vt * dt
             ft = -kt * xi
             fmax = mu * kn * delta
             # Coulomb cap (sliding), as selects: the same values without an unpredictable branch
@@ -460,7 +551,7 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
             xic = -ftc / kt if kt > 0.0 else 0.0
             ft = ftc if slide else ft
             xi = xic if slide else xi
-            hist[k] = xi
+            mh[k] = xi
             Fx = fn * nx - ft * ny
             Fy = fn * ny + ft * nx
             fx[i] += Fx
@@ -532,6 +623,7 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
             seg_force[s, 0] -= Fx
             seg_force[s, 1] -= Fy
         if maxov > max_overlap:
+            _scatter(hist, mk, mh, npair)
             info[0] = ERR_OVERLAP
             info[2] = maxov
             info[3] = step
@@ -551,6 +643,7 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
                 sx = vxi * dt
                 sy = vyi * dt
                 if sx * sx + sy * sy > skin2:
+                    _scatter(hist, mk, mh, npair)
                     info[0] = ERR_DISPLACEMENT
                     info[3] = step
                     return start, nj, shift, hist, sstart, sl, shist
@@ -560,6 +653,7 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
                 ddy = py[i] - y0[i]
                 if ddx * ddx + ddy * ddy > half_skin2:
                     need = True
+            need_m = True
         else:
             # the same operations without the early exit
             for i in range(n):
@@ -578,9 +672,13 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
                 ddx = pxi - x0[i]
                 ddy = pyi - y0[i]
                 need |= ddx * ddx + ddy * ddy > half_skin2
+                dmx = pxi - mx0[i]
+                dmy = pyi - my0[i]
+                need_m |= dmx * dmx + dmy * dmy > half_m2
         info[4] = ncont
     info[2] = maxov
     info[3] = nsteps
+    _scatter(hist, mk, mh, npair)
     if need:
         start, nj, shift, hist, sstart, sl, shist, st = _rebuild(
             px, py, r, kind, Lx, skin, seg, seg_active, start, nj, hist, sstart, sl, shist, x0, y0,
