@@ -67,25 +67,24 @@ def incoming_flow(tw, x_m, window, phi_max=None):
     """(t, h, ū, φ) at the station of run tw nearest x_m, smoothed by a running mean over ``window`` (s),
     conserving the grains: the model's ρ̄ h ū is the DEM's grain flux.
 
-    φ: the running mean of the sample's own φ where it is dense and thicker than 2 grains, of the station's
-    reference packing φ_ref elsewhere (dem.regime.reference_packing: the median φ of those samples), capped
-    below phi_max (the model needs φ <= φ_zm); h = ⟨a⟩/φ with a = φh the grain content (grain_content);
-    ū = ⟨a ū⟩/⟨a⟩ (a thin, noisy front weighs little)."""
-    from dem.regime import PHI_DENSE_MIN, THICK_D, reference_packing
-
+    φ: the running mean of the sample's own φ where a/φ (the grains at their own packing) is thicker than 2 mm,
+    the median of those φ elsewhere, capped below phi_max (the model needs φ <= φ_zm); h = ⟨a⟩/φ with a = φh
+    the grain content (grain_content); ū = ⟨a ū⟩/⟨a⟩ (a thin, noisy front weighs little). (a/φ is the station
+    depth of the earlier convention, h = area/φ_bulk: this selection is unchanged by issue 12 item 4, and the
+    closures fitted through it (tau_zm, tau_sl) with it. A dilute sample with a/φ > 2 mm keeps its own φ here;
+    with the dense reference packing instead (dem.regime.reference_packing) the impact comes 6-32 ms later and
+    tau_zm = 3.98, tau_sl = 2.90 instead of 4.35, 3.17 sqrt(H/g): a refit of the shipped closures, not done.)"""
     j = station_index(tw, x_m)
     ts = tw.timeseries()
     t = ts["t_s"]
-    d = float(tw.summary.get("params", {}).get("d_mean_m", 1e-3))
     a, u, phi = grain_content(ts, j)
+    p0 = np.nan_to_num(phi)
     a_s = running_mean(t, a, window)
     q = running_mean(t, a * u, window)
     us = np.where(a_s > 1e-9, q / np.where(a_s > 1e-9, a_s, 1.0), 0.0)
     us = np.maximum(us, 0.0)
-    p0 = np.nan_to_num(phi)
-    thick = np.isfinite(phi) & (p0 >= PHI_DENSE_MIN) & (a > THICK_D * d * p0)
-    med = reference_packing(a, phi, d)
-    med = med if math.isfinite(med) else 0.55
+    thick = (a > 2e-3 * p0) & np.isfinite(phi) & (p0 > 0)  # a/φ > 2 mm (a product: no rounding of a division)
+    med = float(np.median(phi[thick])) if thick.any() else 0.55
     ph = running_mean(t, np.where(thick, phi, med), window)
     if phi_max is not None:
         ph = np.minimum(ph, 0.999 * phi_max)

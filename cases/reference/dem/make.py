@@ -206,7 +206,8 @@ REDERIVE_CMD = "python cases/reference/dem/make.py --rederive-depths"
 def rederive_run(run_dir: Path) -> dict | None:
     """Rewrite one run written with the old station depth (h = area/φ_bulk, issue 12 item 4) to the content
     convention of dem.regime (DEPTH_CONVENTION): timeseries.csv gains a<j>_m = h<j>_m φ<j> (exact: the old h
-    was (2/3) area / φ) before each h<j>_m, and h<j>_m becomes the content depth (the dense samples keep their
+    was (2/3) area / φ; written as the float's shortest repr, so that a reader gets the same a as the product
+    of the printed h and φ did) before each h<j>_m, and h<j>_m becomes the content depth (the dense samples keep their
     value, a/φ, as printed; the dilute ones get a/φ_ref); summary.json's stations get a_m, phi_ref and the same
     rule's h_m (delta_h follows station 0), its conventions the rule, and ``depth_rederived`` what was changed.
     Idempotent: a series that has a<j>_m and a summary whose conventions have station_depth are left alone
@@ -231,8 +232,8 @@ def rederive_run(run_dir: Path) -> dict | None:
         for j in range(nst):
             h = np.array([float(r[col[f"h{j}_m"]]) for r in rows])
             phi = np.array([float(r[col[f"phi{j}"]]) for r in rows])
+            # written exactly (the shortest repr of the float h φ): readers get the old product bit for bit
             a = np.where(np.isfinite(phi), np.nan_to_num(h) * np.nan_to_num(phi), 0.0)
-            a = np.array([float(_fmt7(v)) for v in a])  # as written: the file re-derives its own h exactly
             hn, pr = content_depths(a, phi, d)
             dense = np.isfinite(phi) & (phi >= PHI_DENSE_MIN)  # their h is a/φ: kept as printed
             series[j] = (a, hn, dense)
@@ -251,7 +252,7 @@ def rederive_run(run_dir: Path) -> dict | None:
                 v = r[col[k]]
                 if k.startswith("h") and k.endswith("_m") and k[1:-2].isdigit():
                     a, hn, dense = series[int(k[1:-2])]
-                    new_rows[i].append(_fmt7(float(a[i])))
+                    new_rows[i].append(_repr_exact(float(a[i])))
                     new_rows[i].append(v if dense[i] else _fmt7(float(hn[i])))
                 else:
                     new_rows[i].append(v)
@@ -283,6 +284,10 @@ def rederive_run(run_dir: Path) -> dict | None:
                             "timeseries": changed, "stations_changed": st_changed}
     smp.write_text(json.dumps(_finite(s), indent=2, allow_nan=False) + "\n")
     return s["depth_rederived"]
+
+
+def _repr_exact(v):
+    return "0" if v == 0 else ("nan" if not math.isfinite(v) else repr(v))
 
 
 def _fmt7(v):
