@@ -15,7 +15,8 @@ drives either through dem.system.K (swapped while a reference system steps).
 2. Speed: the bench_dem.py chute (2000 grains, 24°, brought to a flowing state by the reference kernel), two
    copies advanced --steps steps per round, one by each kernel, the order alternated per round; the copies
    stay bit-identical (checked every round). Prints both rates (M particle-steps/s, all grains counted as
-   bench_dem.py does), the median of the per-round ratios new/ref and the load average.
+   bench_dem.py does), the median of the per-round ratios new/ref and the load average, and writes them to
+   benchmarks/results/dem_ab.json (--out).
 """
 from __future__ import annotations
 
@@ -23,7 +24,9 @@ import argparse
 import contextlib
 import copy
 import importlib.util
+import json
 import os
+import platform
 import statistics
 import sys
 import time
@@ -151,22 +154,39 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--no-identity", action="store_true")
     ap.add_argument("--ref", help="another kernel file to compare with (default: the frozen 878bb9f copy)")
+    ap.add_argument("--out", default=str(HERE / "results" / "dem_ab.json"), help="results JSON ('' for none)")
     a = ap.parse_args(argv)
     if a.ref:
         global K_REF
         K_REF = _load_ref(Path(a.ref))
     t0 = time.time()
     load0 = os.getloadavg()
+    ident = []
     if not a.no_identity:
         for what, n, nst, nc in identity():
             print(f"bit-identical: {what}: {n} grains, {nst} steps, {nc} contacts at the end")
+            ident.append({"system": what, "n_grains": n, "steps": nst, "contacts_at_end": nc, "bit_identical": True})
     rr, rn, ratio, s = speed(a.rounds, a.steps)
+    load1 = os.getloadavg()
     print(f"ref {statistics.median(rr) / 1e6:.1f} M/s (best {max(rr) / 1e6:.1f}), "
           f"new {statistics.median(rn) / 1e6:.1f} M/s (best {max(rn) / 1e6:.1f}); "
           f"median ratio new/ref {statistics.median(ratio):.3f} (ratios {', '.join(f'{x:.3f}' for x in ratio)}); "
           f"{s.n_contacts / s.n_active:.2f} contacts per grain; "
-          f"load average {load0[0]:.2f} -> {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; {time.time() - t0:.0f} s")
-
+          f"load average {load0[0]:.2f} -> {load1[0]:.2f} on {os.cpu_count()} cores; {time.time() - t0:.0f} s")
+    if a.out:
+        res = {"benchmark": "A/B of dem/_kernels.py against a reference copy, one process, rounds alternated; "
+                            "2D periodic chute, 24°, 2000 grains (1900 mobile + 100 base), dt = t_c/20",
+               "command": "python benchmarks/bench_dem_ab.py" + (f" --ref {a.ref}" if a.ref else "")
+                          + f" --rounds {a.rounds} --steps {a.steps}" + (" --no-identity" if a.no_identity else ""),
+               "reference_kernel": str(a.ref or "benchmarks/_dem_kernels_ref.py (commit 878bb9f)"),
+               "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "host": platform.node(),
+               "cpu_count": os.cpu_count(), "load_average_start": list(load0), "load_average_end": list(load1),
+               "identity": ident,
+               "ref_particle_steps_per_s": rr, "new_particle_steps_per_s": rn, "ratio_new_over_ref": ratio,
+               "median_ref": statistics.median(rr), "median_new": statistics.median(rn),
+               "median_ratio": statistics.median(ratio), "contacts_per_grain": s.n_contacts / s.n_active}
+        Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.out).write_text(json.dumps(res, indent=2) + "\n")
 
 if __name__ == "__main__":
     main()
