@@ -7,11 +7,14 @@ item 5), or --ref another copy of dem/_kernels.py (e.g. the previous version, to
 drives either through dem.system.K (swapped while a reference system steps).
 
 1. Bit identity: the same system is built twice and stepped in chunks, one copy by each kernel; after every
-   chunk x, y, vx, vy, w, the segment / group / per-frozen-grain forces of the chunk, n_contacts, max_overlap
-   and the tangential histories of the pairs in contact (i, j, ξ and grain, segment, ξ) must be equal
-   (np.array_equal, and the bytes for the histories). Three systems: a periodic chute with a wall of frozen
-   grains, a reservoir (segments back, gate, wall; settled with the gate closed, then opened) and the periodic
-   chute of bench_dem.py without a wall.
+   chunk x, y, vx, vy, w, the segment / group / per-frozen-grain forces of the chunk, n_contacts,
+   max_overlap, the tangential histories of the pairs in contact (i, j, ξ and grain, segment, ξ) and the
+   neighbour lists themselves (start, j, shift, every history: the same bytes) must be equal. Three systems:
+   a periodic chute with a wall of frozen grains, a reservoir (segments back, gate, wall; settled with the
+   gate closed, then opened) and the periodic chute of bench_dem.py without a wall; then the rare paths on
+   a small chute (rebuild every step with and without histories, grains removed and a segment added
+   mid-run, one step per call, the displacement and the overlap errors: the state at the error and the
+   message equal).
 2. Speed: the bench_dem.py chute (2000 grains, 24°, brought to a flowing state by the reference kernel), two
    copies advanced --steps steps per round, one by each kernel, the order alternated per round; the copies
    stay bit-identical (checked every round). Prints both rates (M particle-steps/s, all grains counted as
@@ -37,6 +40,7 @@ import numpy as np
 import dem.system as dsys
 from dem import _kernels as K_NEW
 from dem.build import open_gate, periodic_chute, reservoir_chute
+from dem.system import DEMInstability
 
 HERE = Path(__file__).resolve().parent
 
@@ -80,6 +84,8 @@ def assert_same(a, b, what):
     assert np.array_equal(a.last_frozen_force, b.last_frozen_force), f"{what}: frozen-grain forces differ"
     for u, v in zip(contact_histories(a), contact_histories(b)):
         assert u.tobytes() == v.tobytes(), f"{what}: histories differ"
+    for u, v in zip(a._lists, b._lists):  # and the lists themselves (this kernel keeps their pairs and order)
+        assert u.dtype == v.dtype and u.tobytes() == v.tobytes(), f"{what}: neighbour lists differ"
 
 
 def step_both(a, b, nsteps, what):
@@ -116,6 +122,84 @@ def identity(chunks=5, chunk=1000):
     for _ in range(chunks * 4):
         step_both(a, b, chunk, "chute without a wall")
     out.append(("periodic chute, no wall, from the lattice", a.n, chunks * chunk * 4, a.n_contacts))
+    out += edge_paths()
+    return out
+
+
+def _both(build, run, what):
+    """Build a system twice, run(system) on each with one kernel; the states (and the exception, if any) equal."""
+    res = []
+    for mod in (K_REF, K_NEW):
+        s = build()
+        with kernel(mod):
+            try:
+                r = run(s)
+                err = None
+            except DEMInstability as e:
+                r, err = None, str(e)
+        res.append((s, r, err))
+    (a, ra, ea), (b, rb, eb) = res
+    assert ea == eb, f"{what}: {ea!r} != {eb!r}"
+    if ra is not None:
+        for u, v in zip(ra, rb):
+            assert np.array_equal(u, v), f"{what}: returned forces differ"
+    for k in ("x", "y", "vx", "vy", "w"):
+        assert getattr(a, k).tobytes() == getattr(b, k).tobytes(), f"{what}: {k} differs"
+    if ea is None:
+        assert_same(a, b, what)
+    for u, v in zip(a._lists, b._lists):  # the lists themselves, with every history (also at an error)
+        assert u.tobytes() == v.tobytes(), f"{what}: neighbour lists differ"
+    return (what, a.n, a.n_steps, a.n_contacts if ea is None else ea)
+
+
+def edge_paths():
+    """The paths the long runs rarely take: rebuilds every step (histories kept, or reset), grains removed
+    mid-run, a segment switched on mid-run, one step per call, both instabilities (state at the error)."""
+    def small():
+        s = periodic_chute(4, 300, 40, 28.0, wall_height_d=4)
+        with kernel(K_REF):
+            s.step(25000)
+        return s
+
+    base = small()
+    out = []
+
+    def every_step(reset):
+        def run(s):
+            s.rebuild_every = 1
+            s.reset_hist_on_rebuild = reset
+            return s.step(600)
+        return run
+    out.append(_both(lambda: copy.deepcopy(base), every_step(False), "rebuild every step"))
+    out.append(_both(lambda: copy.deepcopy(base), every_step(True), "rebuild every step, histories reset"))
+
+    def remove_and_toggle(s):
+        s.step(1000)
+        s.remove(np.arange(s.n) % 7 == 3)
+        s.step(1500)
+        s.add_segment("lid", 0.0, 0.012, s.Lx, 0.012, mu=0.3)
+        f = s.step(1500)
+        s.set_segment_active("lid", False)
+        s.step(700)
+        return f
+    out.append(_both(lambda: copy.deepcopy(base), remove_and_toggle, "grains removed, a segment added, switched off"))
+
+    def single_steps(s):
+        for _ in range(300):
+            f = s.step(1)
+        return f
+    out.append(_both(lambda: copy.deepcopy(base), single_steps, "300 calls of one step"))
+
+    def kick(s):
+        s.vx[s.n - 1] = 0.9 * s.params.skin_d * s.params.d_mean_m / s.dt  # one grain almost a skin per step
+        s.vy[s.n - 5] = 1.2 * s.params.skin_d * s.params.d_mean_m / s.dt
+        return s.step(50)
+    out.append(_both(lambda: copy.deepcopy(base), kick, "a grain faster than the skin (displacement error)"))
+
+    def big_dt(s):
+        s.dt = 40 * s.dt
+        return s.step(20000)
+    out.append(_both(lambda: copy.deepcopy(base), big_dt, "time step far too large (overlap error)"))
     return out
 
 
@@ -164,7 +248,8 @@ def main(argv=None):
     ident = []
     if not a.no_identity:
         for what, n, nst, nc in identity():
-            print(f"bit-identical: {what}: {n} grains, {nst} steps, {nc} contacts at the end")
+            end = f"{nc} contacts at the end" if isinstance(nc, int) else f"stopped by the same error: {nc}"
+            print(f"bit-identical: {what}: {n} grains, {nst} steps, {end}")
             ident.append({"system": what, "n_grains": n, "steps": nst, "contacts_at_end": nc, "bit_identical": True})
     rr, rn, ratio, s = speed(a.rounds, a.steps)
     load1 = os.getloadavg()
