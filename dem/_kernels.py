@@ -166,7 +166,7 @@ def build_pairs(px, py, r, kind, Lx, skin, old_start, old_j, old_hist):
                     shift = sh2
                 for q in range(q0, q1):
                     j = cells[q]
-                    dx = pxi - px[j] - 0 * Lx
+                    dx = pxi - px[j] - 0 * Lx  # the operations of the shifted case, sh = 0
                     dy = pyi - py[j]
                     rc = ri + r[j] + skin
                     nj[m] = j
