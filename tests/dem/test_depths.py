@@ -159,3 +159,17 @@ def test_avalanche_table_h_max_from_the_content():
             assert float(rows[run][f"st{j}_t_h_max_s"]) == pytest.approx(t, rel=1e-5)
     # the dilute cloud ahead of avalanche_32_s3's front had made its station 0 105 grains deep
     assert float(rows["avalanche_32_s3"]["st0_h_max_m"]) < 0.012
+
+
+def test_every_committed_run_is_reproducible_from_its_command():
+    # after the content-depth conversion, a run whose H its command would set differently has it pinned
+    # (make.py --pin-wall-heights): none is left with depth_rederived.reproducible = false
+    import json
+    from pathlib import Path
+
+    ref = Path(__file__).resolve().parents[2] / "cases" / "reference" / "dem"
+    runs = sorted(ref.glob("*_s*/summary.json")) + sorted(ref.glob("regimes/*_s*/summary.json"))
+    assert len(runs) > 60
+    bad = [p.parent.name for p in runs
+           if (json.loads(p.read_text()).get("depth_rederived") or {}).get("reproducible") is False]
+    assert not bad, bad

@@ -36,7 +36,7 @@ def test_chains_run_in_worker_processes_and_a_failure_ends_only_its_chain(monkey
     mk = _make()
     calls = []
 
-    def fake_run_one(name, seed, log, redo=False, retabulate=True):
+    def fake_run_one(name, seed, log, redo=False, retabulate=True, wall_height_d=None):
         assert retabulate is False  # the parent tabulates once, not each worker
         if name == "paper_avalanche_22":
             raise RuntimeError("boom")
@@ -56,6 +56,36 @@ def test_chains_run_in_worker_processes_and_a_failure_ends_only_its_chain(monkey
 def test_runs_name_seed_picks_that_seed_only(monkeypatch):
     mk = _make()
     calls = []
-    monkeypatch.setattr(mk, "run_one", lambda n, s, log, redo=False, retabulate=True: calls.append((n, s)))
+    monkeypatch.setattr(mk, "run_one", lambda n, s, log, redo=False, retabulate=True, wall_height_d=None: calls.append((n, s)))
     mk.main(["--seeds", "1", "2", "--runs", "paper_avalanche_18:2", "paper_steady_24_wall"])
     assert calls == [("paper_avalanche_18", 2), ("paper_steady_24_wall", 1), ("paper_steady_24_wall", 2)]
+
+
+def test_wall_height_d_pins_the_wall_of_a_twin_derived_run(monkeypatch, tmp_path):
+    # the runs made before the content depth keep their H through a command that pins it (--pin-wall-heights)
+    import json
+
+    mk = _make()
+    seen = {}
+
+    def fake_run_case(case, stage, progress=False):
+        seen["H_d"] = case["wall"]["height_d"]
+        (Path(stage) / "summary.json").write_text(json.dumps({"case": case["case"]["name"], "seed": 3, "mode": "avalanche",
+                                                              "results": {}, "particle_steps_per_s": 1.0}))
+        return {"particle_steps_per_s": 1.0}
+
+    monkeypatch.setattr(mk, "run_case", fake_run_case)
+    monkeypatch.setattr(mk, "ROOT", tmp_path)
+    monkeypatch.setattr(mk, "HERE", tmp_path / "ref")
+    monkeypatch.setattr(mk, "REGIME_DIR", tmp_path / "ref" / "regimes")
+    monkeypatch.setattr(mk, "load_case", lambda p: {"case": {"name": "avalanche_32_wall", "seed": 1}, "wall": {"height_d": 7.0}})
+    monkeypatch.setattr(mk, "h_max_content", lambda d, j=1, window_s=0.05: (7.22e-3, 0.5, 0.4))
+    twin = tmp_path / "ref" / "avalanche_32_s3"
+    twin.mkdir(parents=True)
+    (twin / "timeseries.csv").write_text("t_s\n0\n")
+    mk.run_one("avalanche_32_wall", 3, print, retabulate=False, wall_height_d=9.9)
+    s = json.loads((tmp_path / "ref" / "avalanche_32_wall_s3" / "summary.json").read_text())
+    assert seen["H_d"] == 9.9 and s["wall_height_pinned_d"] == 9.9
+    assert s["command"].startswith("python cases/reference/dem/make.py --runs avalanche_32_wall:3 --wall-height-d 9.9 ")
+    mk.run_one("avalanche_32_wall", 3, print, retabulate=False, redo=True)  # unpinned: H from the twin's h_max
+    assert seen["H_d"] == 7.22

@@ -46,7 +46,12 @@ def test_regimes_csv_is_derived_from_the_summaries():
 @pytest.mark.parametrize("run", RUNS, ids=[p.name for p in RUNS])
 def test_run_is_consistent(run):
     s = json.loads((run / "summary.json").read_text())
-    assert s["command"].startswith("python cases/reference/dem/make.py --seeds")
+    assert s["command"].startswith(("python cases/reference/dem/make.py --seeds", "python cases/reference/dem/make.py --runs"))
+    if "--wall-height-d" in s["command"]:  # a pinned H (make.py --pin-wall-heights): the command sets the run's H
+        H_d = float(s["command"].split("--wall-height-d ")[1].split()[0])
+        assert H_d * 1e-3 == pytest.approx(s["results"]["wall_height_m"], rel=1e-9) and s["wall_height_pinned_d"] == H_d
+    dr = s.get("depth_rederived")
+    assert dr is None or dr.get("reproducible") is not False  # its command reproduces it (depth convention, H)
     assert (ROOT / "cases" / "dem" / f"{s['case']}.toml").exists()
     g = s["results"].get("regime")
     if g is None:  # a no-wall twin (paper_avalanche_32): only what the wall run needs

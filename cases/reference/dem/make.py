@@ -318,16 +318,43 @@ def rederive_depths(roots=None, log=print, skip=()):
         k = float(s.get("H_over_h_max", 1.0))
         hm = h_max_content(twin)[0]
         H_d = round(s["results"]["wall_height_m"] / 1e-3, 2)
-        now = round(k * hm / 1e-3, 2)
+        now = round(k * hm / 1e-3, 2)  # what the content rule sets
+        pinned = s.get("wall_height_pinned_d")
+        sets = now if pinned is None else pinned  # what the run's command sets
         s["depth_rederived"].update(twin_h_max_m=hm, wall_height_now_d=now, wall_height_d=H_d,
-                                    reproducible=bool(abs(now - H_d) < 1e-9),
+                                    reproducible=bool(abs(sets - H_d) < 1e-9),
                                     wall_height_note=("H was set from the old station depth of the twin" if
-                                                      abs(now - H_d) >= 1e-9 else "H unchanged by the content rule"))
+                                                      abs(sets - H_d) >= 1e-9 else "H pinned by the command" if
+                                                      pinned is not None else "H unchanged by the content rule"))
         if s["mode"] == "avalanche" and "regime" in s.get("results", {}):
             finish_regime(s, d, _twin_dir(s["case"], s["seed"]))
         p.write_text(json.dumps(_finite(s), indent=2, allow_nan=False) + "\n")
     tabulate()
     tabulate_regimes()
+
+
+def pin_wall_heights(log=print):
+    """The wall runs whose H their command would now set differently (``depth_rederived.reproducible`` false: H
+    came from the twin's h_max by the old station depth, area/φ_bulk) get a command that pins their H
+    (``--wall-height-d``), so the command reproduces them; ``wall_height_now_d`` keeps what the content rule
+    gives. Idempotent; then rederive_depths marks them reproducible."""
+    for d in sorted(HERE.glob("*_s*")) + sorted(REGIME_DIR.glob("*_s*")):
+        p = d / "summary.json"
+        if not p.exists():
+            continue
+        s = json.loads(p.read_text())
+        dr = s.get("depth_rederived") or {}
+        if dr.get("reproducible") is not False or "wall_height_pinned_d" in s:
+            continue
+        H_d = dr["wall_height_d"]
+        src = s["command"].split(" (case ", 1)[1].split(",", 1)[0]
+        s["wall_height_pinned_d"] = H_d
+        s["command"] = (f"python cases/reference/dem/make.py --runs {s['case']}:{s['seed']} --wall-height-d {H_d:g} "
+                        f"(case {src}, seed {s['seed']}, H pinned: set from the twin's h_max by the old station "
+                        f"depth area/phi_bulk; the content rule gives {dr['wall_height_now_d']:g} d)")
+        p.write_text(json.dumps(_finite(s), indent=2, allow_nan=False) + "\n")
+        log(f"{d.name}: H = {H_d:g} d pinned (the content rule: {dr['wall_height_now_d']:g} d)")
+    rederive_depths(log=log)
 
 
 def _finite(o):
@@ -342,7 +369,10 @@ def _finite(o):
     return o
 
 
-def run_one(name, seed, log, redo=False, retabulate=True):
+def run_one(name, seed, log, redo=False, retabulate=True, wall_height_d=None):
+    """Run the case ``name`` with ``seed`` into its directory (skipped if present unless ``redo``). A wall run
+    whose H is k h_max of its twin gets it from the twin, unless ``wall_height_d`` pins it (the runs made before
+    the content depth: pin_wall_heights)."""
     dest = _dest(name, seed)
     if (dest / "summary.json").exists() and not redo:
         log(f"skip {dest.name} (present)")
@@ -377,6 +407,9 @@ def run_one(name, seed, log, redo=False, retabulate=True):
         note = {"wall_height_from": (f"h_max of {twin.name} at x = 200 d: max of the 0.05 s running mean of the "
                                      "depth from the grain content (h = a/phi where phi >= 0.3, else a/phi_ref)"),
                 "h_max_m": hmax}
+    if wall_height_d is not None:
+        case["wall"]["height_d"] = float(wall_height_d)
+        note["wall_height_pinned_d"] = float(wall_height_d)
     raw = ROOT / "out" / "dem_ref" / f"{name}_s{seed}"
     raw.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{raw.name}-", dir=raw.parent))
@@ -396,7 +429,9 @@ def run_one(name, seed, log, redo=False, retabulate=True):
             shutil.copy2(raw / f, tmp / f)
     s = json.loads((tmp / "summary.json").read_text())
     grp = next((g_ for g_, names in _groups().items() if name in names), "")
-    s["command"] = (f"python cases/reference/dem/make.py --seeds {seed}" + (f" --groups {grp}" if grp else "")
+    s["command"] = (f"python cases/reference/dem/make.py --runs {name}:{seed} --wall-height-d {wall_height_d:g}"
+                    f" (case {src}, seed {seed}, H pinned)" if wall_height_d is not None else
+                    f"python cases/reference/dem/make.py --seeds {seed}" + (f" --groups {grp}" if grp else "")
                     + f" (case {src}, seed {seed})")
     s.update(note)
     finish_regime(s, tmp, _twin_dir(name, seed))
@@ -442,7 +477,7 @@ def run_chain(member, spec, redo=False):
     done = []
     for name, seed in spec["runs"]:
         try:
-            run_one(name, seed, _log, redo=redo, retabulate=False)
+            run_one(name, seed, _log, redo=redo, retabulate=False, wall_height_d=spec.get("wall_height_d"))
             done.append(f"{name}_s{seed}")
         except Exception as e:  # noqa: BLE001 - one failed run must not stop the batch
             _log(f"FAILED {name} s{seed}: {type(e).__name__}: {e}")
@@ -713,6 +748,11 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=1,
                     help="simulations at once, one per core (local processes, wallforce.sweep.execute); a wall run "
                          "and its no-wall twin go to the same worker, twin first")
+    ap.add_argument("--wall-height-d", type=float, default=None,
+                    help="with --runs: the wall height H (in d) of these runs instead of the one their case or twin "
+                         "sets (how the runs made before the content depth are reproduced: --pin-wall-heights)")
+    ap.add_argument("--pin-wall-heights", action="store_true",
+                    help="give the wall runs whose H their command would now set differently a command that pins it")
     ap.add_argument("--scheduler", default=None, help="a dask.distributed scheduler (tcp://HOST:PORT) instead")
     ap.add_argument("--redo", action="store_true", help="rerun runs already present (replaced when each finishes)")
     ap.add_argument("--tabulate-only", action="store_true")
@@ -736,6 +776,13 @@ def main(argv=None):
     if a.rederive_depths:
         rederive_depths(skip=a.skip or ())
         return
+    if a.pin_wall_heights:
+        pin_wall_heights()
+        return
+    if a.wall_height_d is not None and not a.runs:
+        ap.error("--wall-height-d: needs --runs (the runs whose wall height it pins)")
+    if a.wall_height_d is not None and not a.wall_height_d > 0:
+        ap.error(f"--wall-height-d: must be > 0 (got {a.wall_height_d:g})")
     if a.rebore:
         rebore()
         return
@@ -785,14 +832,14 @@ def main(argv=None):
     if a.jobs == 1 and not a.scheduler:
         for name, seed in runs:  # in order, in this process
             try:
-                run_one(name, seed, _log, redo=a.redo)
+                run_one(name, seed, _log, redo=a.redo, wall_height_d=a.wall_height_d)
             except Exception as e:  # keep going: one failed run must not stop the batch
                 _log(f"FAILED {name} s{seed}: {type(e).__name__}: {e}")
         return
     # one simulation per core (or per dask worker): the machinery of `wallforce sweep`
     from wallforce.sweep import execute
 
-    tasks = [(i, {"runs": c}, a.redo) for i, c in enumerate(chains(runs))]
+    tasks = [(i, {"runs": c, "wall_height_d": a.wall_height_d}, a.redo) for i, c in enumerate(chains(runs))]
     rows = execute(tasks, workers=a.jobs, scheduler=a.scheduler, fn=run_chain, desc="dem runs")
     tabulate()
     tabulate_regimes()
