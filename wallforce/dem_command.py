@@ -1,8 +1,9 @@
 """``wallforce dem CASE.toml [--out DIR] [--force] [--gif]``: run a DEM case (dem/ package).
 
-Writes summary.json, timeseries.csv (FN, FT per unit width, their running means, station grain content a = φh, depth h from it, ū, φ: docs/dem.md),
-profile<j>.csv, deadzone_steady.csv / deadzone_t.csv (with a wall), snapshot.png, state_final.npz and, with
---gif, animation.gif, atomically (no half-written directory survives an error or Ctrl-C).
+Writes summary.json, timeseries.csv (FN, FT per unit width, their running means, station grain content a = φh,
+the depth h from it, ū, φ: docs/dem.md), profile<j>.csv, deadzone_steady.csv / deadzone_t.csv (with a wall),
+snapshot.png, state_final.npz and, with --gif, animation.gif, atomically (no half-written directory survives
+an error or Ctrl-C).
 """
 
 from __future__ import annotations
