@@ -1,6 +1,7 @@
 """A/B of the DEM kernel (dem/_kernels.py) against the frozen reference copy, in one process (not a test).
 
     python benchmarks/bench_dem_ab.py [--rounds 7] [--steps 20000] [--no-identity] [--ref KERNEL_FILE]
+                                      [--case cases/dem/avalanche_32.toml]
 
 The reference is benchmarks/_dem_kernels_ref.py, the kernel as it was at commit 878bb9f (before issue 12
 item 5), or --ref another copy of dem/_kernels.py (e.g. the previous version, to A/B one change); System
@@ -20,6 +21,8 @@ drives either through dem.system.K (swapped while a reference system steps).
    stay bit-identical (checked every round). Prints both rates (M particle-steps/s, all grains counted as
    bench_dem.py does), the median of the per-round ratios new/ref and the load average, and writes them to
    benchmarks/results/dem_ab.json (--out).
+3. --case: the same A/B on a case's system (a reservoir settled by the reference kernel, the gate opened),
+   in calls of one sample interval as `wallforce dem` makes them; bit-identical every round too.
 """
 from __future__ import annotations
 
@@ -232,6 +235,41 @@ def speed(rounds, steps, prerun_s=0.15):
     return rr, rn, ratio, new
 
 
+def case_speed(path, rounds, chunks=10, seed=1):
+    """A/B on a case file's system (a reservoir: settled with the gate closed by the reference kernel, as
+    `wallforce dem` does, then opened), --rounds rounds of `chunks` calls of one sample interval each."""
+    from dem import build
+    from dem.case import build_system, load_case
+
+    case = load_case(path)
+    case["case"]["seed"] = seed
+    s = build_system(case)
+    with kernel(K_REF):
+        if case["case"]["mode"] != "periodic":
+            build.settle(s, max_time_s=case["reservoir"]["settle_s"], ke_per_grain_J=1e-11)
+    if case["case"]["mode"] != "periodic":
+        build.open_gate(s)
+    nchunk = max(int(round(case["measure"]["sample_dt_s"] / s.dt)), 1)
+    ref, new = s, copy.deepcopy(s)
+    rr, rn, ratio = [], [], []
+    for rnd in range(rounds):
+        rates = {}
+        for which in (("ref", "new") if rnd % 2 == 0 else ("new", "ref")):
+            sysm = ref if which == "ref" else new
+            ps0, w0 = sysm.particle_steps, sysm.wall_time_s
+            with kernel(K_REF if which == "ref" else K_NEW):
+                for _ in range(chunks):
+                    sysm.step(nchunk)
+            rates[which] = (sysm.particle_steps - ps0) / (sysm.wall_time_s - w0)
+        assert_same(ref, new, f"case {path}")
+        rr.append(rates["ref"])
+        rn.append(rates["new"])
+        ratio.append(rates["new"] / rates["ref"])
+        print(f"{Path(path).name} t = {ref.t:.3f} s: ref {rates['ref'] / 1e6:.1f}  new {rates['new'] / 1e6:.1f} M/s  "
+              f"ratio {ratio[-1]:.3f}  ({ref.n_active} grains active, load {os.getloadavg()[0]:.2f})", flush=True)
+    return rr, rn, ratio
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=7)
@@ -239,6 +277,7 @@ def main(argv=None):
     ap.add_argument("--no-identity", action="store_true")
     ap.add_argument("--ref", help="another kernel file to compare with (default: the frozen 878bb9f copy)")
     ap.add_argument("--out", default=str(HERE / "results" / "dem_ab.json"), help="results JSON ('' for none)")
+    ap.add_argument("--case", help="also A/B a case file's system (e.g. cases/dem/avalanche_32.toml), bit-identical")
     a = ap.parse_args(argv)
     if a.ref:
         global K_REF
@@ -252,6 +291,13 @@ def main(argv=None):
             print(f"bit-identical: {what}: {n} grains, {nst} steps, {end}")
             ident.append({"system": what, "n_grains": n, "steps": nst, "contacts_at_end": nc, "bit_identical": True})
     rr, rn, ratio, s = speed(a.rounds, a.steps)
+    cres = None
+    if a.case:
+        cr, cn, cq = case_speed(a.case, a.rounds)
+        cres = {"case": a.case, "ref_particle_steps_per_s": cr, "new_particle_steps_per_s": cn,
+                "ratio_new_over_ref": cq, "median_ratio": statistics.median(cq), "bit_identical": True}
+        print(f"case {a.case}: median ratio new/ref {statistics.median(cq):.3f} "
+              f"(ref {statistics.median(cr) / 1e6:.1f}, new {statistics.median(cn) / 1e6:.1f} M/s)")
     load1 = os.getloadavg()
     print(f"ref {statistics.median(rr) / 1e6:.1f} M/s (best {max(rr) / 1e6:.1f}), "
           f"new {statistics.median(rn) / 1e6:.1f} M/s (best {max(rn) / 1e6:.1f}); "
@@ -262,14 +308,16 @@ def main(argv=None):
         res = {"benchmark": "A/B of dem/_kernels.py against a reference copy, one process, rounds alternated; "
                             "2D periodic chute, 24°, 2000 grains (1900 mobile + 100 base), dt = t_c/20",
                "command": "python benchmarks/bench_dem_ab.py" + (f" --ref {a.ref}" if a.ref else "")
-                          + f" --rounds {a.rounds} --steps {a.steps}" + (" --no-identity" if a.no_identity else ""),
+                          + f" --rounds {a.rounds} --steps {a.steps}" + (" --no-identity" if a.no_identity else "")
+                          + (f" --case {a.case}" if a.case else ""),
                "reference_kernel": str(a.ref or "benchmarks/_dem_kernels_ref.py (commit 878bb9f)"),
                "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "host": platform.node(),
                "cpu_count": os.cpu_count(), "load_average_start": list(load0), "load_average_end": list(load1),
                "identity": ident,
                "ref_particle_steps_per_s": rr, "new_particle_steps_per_s": rn, "ratio_new_over_ref": ratio,
                "median_ref": statistics.median(rr), "median_new": statistics.median(rn),
-               "median_ratio": statistics.median(ratio), "contacts_per_grain": s.n_contacts / s.n_active}
+               "median_ratio": statistics.median(ratio), "contacts_per_grain": s.n_contacts / s.n_active,
+               "case": cres}
         Path(a.out).parent.mkdir(parents=True, exist_ok=True)
         Path(a.out).write_text(json.dumps(res, indent=2) + "\n")
 
