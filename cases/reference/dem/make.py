@@ -45,7 +45,7 @@ THETAS_REGIME = (20, 26, 32)
 WALL_REGIME_D = (4, 10)  # H = 4 d (H/h ≈ 0.4, overflow) and 10 d (H ≈ h) on the 500 d chutes
 THETAS_AV_REGIME = (18, 22, 32)  # the slopes of avalanche_<θ>(_wall): H = 2, 4 h_max of the same twins
 AV_REGIME_K = (2, 4)
-THETAS_PAPER_STEADY = (32, 28, 26, 24)  # 900 d, reservoir-fed; 20-22° would need ~6 s only to fill the chute
+THETAS_PAPER_STEADY = (32, 28, 26, 24, 20)  # 900 d, reservoir-fed (20°: 9 s, ~6 s to fill the chute)
 
 
 def _groups():
