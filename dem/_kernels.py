@@ -396,6 +396,15 @@ def _scatter(hist, mk, mh, nm):
 
 
 @njit(cache=True)
+def _inner_buffers(cap):
+    """The inner list's arrays for ``cap`` pairs: its pairs' keys in the neighbour list, i, j, shift·L_x, r_i + r_j,
+    its square, η, the frozen/group code, the histories; the touching pairs of a step and their dx, dy, d²."""
+    return (np.empty(cap, np.uint32), np.empty(cap, np.uint32), np.empty(cap, np.uint32), np.empty(cap),
+            np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, np.int8), np.empty(cap),
+            np.empty(cap, np.uint32), np.empty(cap), np.empty(cap), np.empty(cap))
+
+
+@njit(cache=True)
 def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, wgroup,
             seg, seg_active, seg_mu,
             start, nj, shift, hist, sstart, sl, shist,
@@ -435,19 +444,7 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
         return start, nj, shift, hist, sstart, sl, shist
     Mpi, Mpj, MsLx, Mrs, Mrs2, Meta, Mfz = _pair_table(start, nj, shift, r, inv_m, kind, wgroup, Lx, kn, ce)
     cap = Mpi.shape[0]
-    mk = np.empty(cap, np.uint32)
-    pi = np.empty(cap, np.uint32)
-    pj = np.empty(cap, np.uint32)
-    sLx = np.empty(cap)
-    rs = np.empty(cap)
-    rs2 = np.empty(cap)
-    eta_p = np.empty(cap)
-    fz = np.empty(cap, np.int8)
-    mh = np.empty(cap)
-    cont = np.empty(cap, np.uint32)
-    cdx = np.empty(cap)
-    cdy = np.empty(cap)
-    cd2 = np.empty(cap)
+    mk, pi, pj, sLx, rs, rs2, eta_p, fz, mh, cont, cdx, cdy, cd2 = _inner_buffers(cap)
     mx0 = np.empty(n)
     my0 = np.empty(n)
     npair = _minor_table(px, py, Mpi, Mpj, MsLx, Mrs, Meta, Mfz, hist, skin_m, mk, pi, pj, sLx, rs, rs2, eta_p,
@@ -473,19 +470,7 @@ def advance(px, py, vx, vy, w, fx, fy, tq, r, m, inv_m, inv_I, kind, spin_free, 
             Mpi, Mpj, MsLx, Mrs, Mrs2, Meta, Mfz = _pair_table(start, nj, shift, r, inv_m, kind, wgroup, Lx, kn, ce)
             if cap < Mpi.shape[0]:
                 cap = 2 * Mpi.shape[0]
-                mk = np.empty(cap, np.uint32)
-                pi = np.empty(cap, np.uint32)
-                pj = np.empty(cap, np.uint32)
-                sLx = np.empty(cap)
-                rs = np.empty(cap)
-                rs2 = np.empty(cap)
-                eta_p = np.empty(cap)
-                fz = np.empty(cap, np.int8)
-                mh = np.empty(cap)
-                cont = np.empty(cap, np.uint32)
-                cdx = np.empty(cap)
-                cdy = np.empty(cap)
-                cd2 = np.empty(cap)
+                mk, pi, pj, sLx, rs, rs2, eta_p, fz, mh, cont, cdx, cdy, cd2 = _inner_buffers(cap)
             need_m = True
             si = _seg_table(sstart)
             slu = sl.astype(np.uint32)
