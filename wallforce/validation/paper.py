@@ -20,7 +20,7 @@ import obstacle as ob
 
 from .checks import Check, CheckResult, register
 from .runs import RHO_P
-from .sh_wall import TARGETS, _p, avalanche_one, avalanche_rheology, steady_one, summarize
+from .sh_wall import TARGETS, _p, avalanche_rows, steady_one, summarize
 
 
 def _case(run):
@@ -31,22 +31,15 @@ def paper_check(runs, ctx):
     cl = ctx.closures if ctx.closures is not None else ob.closures()
     beta = 1.25 if ctx.beta is None else ctx.beta
     rho_p = ctx.rho_p or RHO_P
-    rows, curves = [], []
+    rows = []
     for r in runs:
         if _case(r).startswith("paper_steady_") and r.wall:
             rows.append({"kind": "steady", **steady_one(r, ctx.rheology, cl, beta, rho_p)})
-    aval_rh, release = avalanche_rheology(ctx.rheology)
     by_name = {(_case(r), r.seed): r for r in runs}
-    for wr in runs:
-        c = _case(wr)
-        if not (c.startswith("paper_avalanche_") and c.endswith("_wall")):
-            continue
-        tw = by_name.get((c[:-len("_wall")], wr.seed))
-        if tw is None:
-            continue
-        row, curve = avalanche_one(tw, wr, aval_rh, cl, beta, rho_p, release=release)
-        rows.append({"kind": "avalanche", "rheology": aval_rh.get("name", ""), "release": release, **row})
-        curves.append(curve)
+    walls = [wr for wr in runs if _case(wr).startswith("paper_avalanche_") and _case(wr).endswith("_wall")]
+    a_rows, curves = avalanche_rows([(wr, by_name.get((_case(wr)[:-len("_wall")], wr.seed))) for wr in walls],
+                                    ctx.rheology, cl, beta, rho_p)
+    rows += a_rows
     return CheckResult(rows=rows, curves=curves, summary=summarize(rows))
 
 

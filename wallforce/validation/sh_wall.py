@@ -225,15 +225,24 @@ def sh_wall_check(runs, ctx):
     for r in of_kind(runs, "steady_wall"):
         if r.chute == "long":
             rows.append({"kind": "steady", **steady_one(r, ctx.rheology, cl, beta, rho_p)})
-    aval_rh, release = avalanche_rheology(ctx.rheology)
-    for wr in of_kind(runs, "avalanche_wall"):
-        tw = _twin(runs, wr)
+    pairs = [(wr, _twin(runs, wr)) for wr in of_kind(runs, "avalanche_wall")]
+    a_rows, curves = avalanche_rows(pairs, ctx.rheology, cl, beta, rho_p)
+    rows += a_rows
+    return CheckResult(rows=rows, curves=curves, summary=summarize(rows))
+
+
+def avalanche_rows(pairs, rheology, closures, beta, rho_p):
+    """Rows and curves of avalanche_one for the (wall run, no-wall twin) pairs (a pair without a twin is
+    skipped), with the lab avalanches' Pouliquen set and release (avalanche_rheology)."""
+    aval_rh, release = avalanche_rheology(rheology)
+    rows, curves = [], []
+    for wr, tw in pairs:
         if tw is None:
             continue
-        row, curve = avalanche_one(tw, wr, aval_rh, cl, beta, rho_p, release=release)
+        row, curve = avalanche_one(tw, wr, aval_rh, closures, beta, rho_p, release=release)
         rows.append({"kind": "avalanche", "rheology": aval_rh.get("name", ""), "release": release, **row})
         curves.append(curve)
-    return CheckResult(rows=rows, curves=curves, summary=summarize(rows))
+    return rows, curves
 
 
 def summarize(rows):
