@@ -51,6 +51,20 @@ ERR_DISPLACEMENT = 2
 ERR_GRID = 3
 
 
+@njit(cache=True, inline="always")
+def _reserve(nj, shift, m, extra):
+    """The pair buffers (j, shift) with room for m + extra entries: doubled (and the first m copied) when full."""
+    cap = nj.shape[0]
+    if m + extra <= cap:
+        return nj, shift
+    cap = 2 * cap + extra
+    nj2 = np.empty(cap, dtype=np.int64)
+    nj2[:m] = nj[:m]
+    sh2 = np.empty(cap, dtype=np.int8)
+    sh2[:m] = shift[:m]
+    return nj2, sh2
+
+
 @njit(cache=True)
 def build_pairs(px, py, r, kind, Lx, skin, old_start, old_j, old_hist):
     """Half Verlet list (j > i) of grain pairs closer than r_i + r_j + skin, by cell lists.
@@ -132,9 +146,8 @@ def build_pairs(px, py, r, kind, Lx, skin, old_start, old_j, old_hist):
     # not change it: the rows of cells y-1, y, y+1, in each row the cells x-1, x, x+1, in a cell the grains
     # by index. A row's three cells, unless it wraps around the period, are adjacent in `cells`: one loop.
     # The test is branch-free (every candidate is stored, the count advances when it is a pair).
-    cap = 4 * nact + 16
-    nj = np.empty(cap, dtype=np.int64)
-    shift = np.empty(cap, dtype=np.int8)
+    nj = np.empty(4 * nact + 16, dtype=np.int64)
+    shift = np.empty(4 * nact + 16, dtype=np.int8)
     m = 0
     for i in range(n):
         c = cell_of[i]
@@ -156,14 +169,7 @@ def build_pairs(px, py, r, kind, Lx, skin, old_start, old_j, old_hist):
                 # x-1, x, x+1 in one run, no shift
                 q0 = ccount[row + cx - 1]
                 q1 = ccount[row + cx + 2]
-                if m + (q1 - q0) > cap:
-                    cap = 2 * cap + (q1 - q0)
-                    nj2 = np.empty(cap, dtype=np.int64)
-                    nj2[:m] = nj[:m]
-                    nj = nj2
-                    sh2 = np.empty(cap, dtype=np.int8)
-                    sh2[:m] = shift[:m]
-                    shift = sh2
+                nj, shift = _reserve(nj, shift, m, q1 - q0)
                 for q in range(q0, q1):
                     j = cells[q]
                     dx = pxi - px[j] - 0 * Lx  # the operations of the shifted case, sh = 0
@@ -188,14 +194,7 @@ def build_pairs(px, py, r, kind, Lx, skin, old_start, old_j, old_hist):
                 cc = row + xx
                 q0 = ccount[cc]
                 q1 = ccount[cc + 1]
-                if m + (q1 - q0) > cap:
-                    cap = 2 * cap + (q1 - q0)
-                    nj2 = np.empty(cap, dtype=np.int64)
-                    nj2[:m] = nj[:m]
-                    nj = nj2
-                    sh2 = np.empty(cap, dtype=np.int8)
-                    sh2[:m] = shift[:m]
-                    shift = sh2
+                nj, shift = _reserve(nj, shift, m, q1 - q0)
                 for q in range(q0, q1):
                     j = cells[q]
                     dx = pxi - px[j] - sh * Lx

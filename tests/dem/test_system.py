@@ -186,3 +186,34 @@ def test_diagnostics_do_not_touch_the_histories():
         b.kinetic_energy()
         b.state()
     assert np.array_equal(a.x, b.x) and np.array_equal(a.w, b.w)
+
+
+def test_build_pairs_is_the_brute_force_list_also_when_its_buffers_grow():
+    # the half list (j > i, frozen-frozen skipped) within r_i + r_j + skin, against all pairs checked directly; a
+    # skin of 3 d gives ~15 neighbours per grain, well past the initial buffers (4 per grain): they must grow
+    import numpy as np
+
+    from dem import _kernels as K
+
+    rng = np.random.default_rng(3)
+    n = 300
+    px = rng.uniform(0.0, 0.03, n)
+    py = rng.uniform(0.0, 0.012, n)
+    r = rng.uniform(0.45e-3, 0.55e-3, n)
+    kind = np.where(rng.random(n) < 0.2, K.FROZEN, K.MOBILE).astype(np.int64)
+    for Lx in (0.0, 0.03):
+        x = px.copy()
+        start, nj, shift, hist, st = K.build_pairs(x, py, r, kind, Lx, 3e-3, np.zeros(1, np.int64),
+                                                    np.zeros(0, np.int64), np.zeros(0))
+        assert st == K.OK and nj.size > 4 * n + 16
+        got = {(i, int(nj[k]), int(shift[k])) for i in range(n) for k in range(start[i], start[i + 1])}
+        want = set()
+        for i in range(n):
+            for j in range(i + 1, n):
+                if kind[i] == K.FROZEN and kind[j] == K.FROZEN:
+                    continue
+                for s in ((-1, 0, 1) if Lx > 0 else (0,)):
+                    dx = x[i] - x[j] + s * Lx
+                    if dx * dx + (py[i] - py[j]) ** 2 < (r[i] + r[j] + 3e-3) ** 2:
+                        want.add((i, j, s))
+        assert got == want
