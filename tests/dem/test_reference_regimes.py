@@ -81,9 +81,15 @@ def test_run_is_consistent(run):
             assert wp["sum_sigma_dz_N_m"] == pytest.approx(g["FN_N_m"], rel=1e-9)
         # in a steady flow the discharge over the crest is the inflow's (mass conservation): observed 0.992-1.038
         # in the steady chutes (the crest count is exact, the inflow's q a station average with a 2-5 % block
-        # SE); 0.922 at 20° with H = h (the pool still filling: ū trend -0.12) and 1.090 in the thick chute (its
-        # half-period station is where the overflow lands). A larger mismatch would be a counting error.
-        assert g["overflow"]["q_over_q_in"] == pytest.approx(1.0, abs=0.1)
+        # SE); 0.922 at 20° with H = h (the pool still filling: ū trend -0.12), 1.090 in the thick chute (its
+        # half-period station is where the overflow lands), 0.97-0.98 on the 900 d systems at 26-32°. A larger
+        # mismatch would be a counting error — unless the run is not steady: at 24° on 900 d (ū trend -0.54 at the
+        # inflow station: the wall's bore still running upstream through it) the pool drains, 1.20.
+        trend = _make().regime_row(run.name, s)["u_trend_in"]
+        if trend is None or abs(trend) < 0.3:
+            assert g["overflow"]["q_over_q_in"] == pytest.approx(1.0, abs=0.1)
+        else:
+            assert 0.5 < g["overflow"]["q_over_q_in"] < 1.5
     else:
         b = g["bore"]
         assert len(b["stations"]) == len(g["stations"])
